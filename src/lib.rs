@@ -1,0 +1,13 @@
+//! Drying-shrinkage cracking workbench: an SPH simulator of a concrete pile cross-section.
+//!
+//! [`solver`] is the physics core and depends on nothing around it. The other modules are the
+//! thin layers a run passes through: [`preset`] (files → configuration), [`run`] (stepping and
+//! observers), [`recording`] (Rerun), [`summary`] (JSON), [`progress`].
+
+pub mod colormap;
+pub mod preset;
+pub mod progress;
+pub mod recording;
+pub mod run;
+pub mod solver;
+pub mod summary;

@@ -1,0 +1,217 @@
+//! The Rerun recording of a run (SPEC §14): particles with their fields as real data columns,
+//! the static phase map and aggregate outlines, metric series, a parameter log and a default
+//! blueprint. Lengths in mm, y negated so the viewer's y-down 2D view shows +y up.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TextLogView, TimeSeriesView, Vertical};
+use rerun::external::arrow::array::{ArrayRef, Float32Array, UInt8Array};
+use rerun::{AnyValues, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder, Scalars, TextLog};
+
+use crate::colormap;
+use crate::preset::Preset;
+use crate::run::{LogLevel, Observer, RunOutcome, RunStatus};
+use crate::solver::{Simulation, StepMetrics};
+
+/// Rerun application id (SPEC §14).
+pub const APPLICATION_ID: &str = "workbench";
+
+/// Where a recording goes.
+#[derive(Clone, Debug, Default)]
+pub struct SinkSpec {
+    /// Write an `.rrd` file here.
+    pub save: Option<PathBuf>,
+    /// Replace an existing file.
+    pub force: bool,
+}
+
+/// The temporary file a recording is written to until it is complete.
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Refuses to start a run whose recording would replace an existing file without `--force`.
+pub fn check_destination(path: &Path, force: bool) -> Result<()> {
+    if path.extension().and_then(|e| e.to_str()) != Some("rrd") {
+        bail!("--save {}: a recording file must end in .rrd", path.display());
+    }
+    if path.exists() && !force {
+        bail!(
+            "--save {}: the file exists; pass --force to replace it (the old file stays until the new one is complete)",
+            path.display()
+        );
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!("--save {}: directory {} does not exist", path.display(), dir.display());
+        }
+    }
+    Ok(())
+}
+
+/// The default layout: humidity and phase side by side, the metric plots and the log.
+pub fn default_blueprint(with_mechanics: bool) -> Blueprint {
+    let mut views: Vec<rerun::blueprint::ContainerLike> = vec![
+        Spatial2DView::new("Humidity").with_origin("/").with_contents(["/sim/particles", "/sim/aggregates"]).into(),
+        Spatial2DView::new("Phases").with_origin("/").with_contents(["/sim/phase_map", "/sim/aggregates"]).into(),
+    ];
+    if with_mechanics {
+        views.push(
+            Spatial2DView::new("Damage and cracks")
+                .with_origin("/")
+                .with_contents(["/sim/aggregates", "/sim/damage", "/sim/cracks"])
+                .into(),
+        );
+    }
+    let plots = Vertical::new([
+        TimeSeriesView::new("Metrics").with_origin("/stats").into(),
+        TextLogView::new("Log").with_origin("/log").into(),
+    ]);
+    Blueprint::new(Vertical::new([Horizontal::new(views).into(), plots.into()]).with_row_shares([0.65, 0.35]))
+}
+
+/// Writes the recording of one run.
+pub struct RerunObserver {
+    spec: SinkSpec,
+    rec: Option<RecordingStream>,
+    h_boundary: f64,
+    h0: f64,
+}
+
+impl RerunObserver {
+    pub fn new(spec: SinkSpec) -> Result<Self> {
+        if let Some(path) = &spec.save {
+            check_destination(path, spec.force)?;
+        }
+        Ok(RerunObserver { spec, rec: None, h_boundary: 0.0, h0: 1.0 })
+    }
+
+    fn rec(&self) -> &RecordingStream {
+        self.rec.as_ref().expect("recording started")
+    }
+}
+
+fn f32_column(values: impl Iterator<Item = f64>) -> ArrayRef {
+    Arc::new(Float32Array::from_iter_values(values.map(|v| v as f32)))
+}
+
+impl Observer for RerunObserver {
+    fn start(&mut self, preset: &Preset, sim: &Simulation) -> Result<()> {
+        let config = sim.config();
+        self.h_boundary = config.h_boundary;
+        self.h0 = config.h0;
+        let builder = RecordingStreamBuilder::new(APPLICATION_ID)
+            .recording_name(preset.name.clone())
+            .with_default_blueprint(default_blueprint(config.effects.shrinkage));
+        let rec = match &self.spec.save {
+            Some(path) => {
+                let partial = partial_path(path);
+                builder.save(&partial).with_context(|| format!("cannot write {}", partial.display()))?
+            }
+            None => builder.buffered()?,
+        };
+        // Wall-clock timestamps would make two runs of one preset differ byte for byte.
+        rec.set_log_time_enabled(false);
+
+        let p = sim.particles();
+        let n = p.n_real;
+        let positions: Vec<[f32; 2]> = (0..n).map(|i| [(p.x[i] * 1e3) as f32, (-p.y[i] * 1e3) as f32]).collect();
+        let radius = (0.5 * p.dx * 1e3) as f32;
+        let phases: Vec<u8> = sim.phases().iter().map(|&ph| ph as u8).collect();
+        rec.log_static("/sim/particles", &Points2D::new(positions.clone()).with_radii([radius]))?;
+        rec.log_static(
+            "/sim/particles",
+            &AnyValues::default()
+                .with_component_from_data("phase", Arc::new(UInt8Array::from(phases.clone())) as ArrayRef),
+        )?;
+        rec.log_static(
+            "/sim/phase_map",
+            &Points2D::new(positions).with_radii([radius]).with_colors(phases.iter().map(|&ph| {
+                let c = colormap::phase_color(ph);
+                rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
+            })),
+        )?;
+        let outlines: Vec<Vec<[f32; 2]>> = sim
+            .meso()
+            .aggregates
+            .iter()
+            .map(|a| {
+                (0..=64)
+                    .map(|k| {
+                        let t = k as f64 / 64.0 * std::f64::consts::TAU;
+                        [((a.x + a.radius * t.cos()) * 1e3) as f32, (-(a.y + a.radius * t.sin()) * 1e3) as f32]
+                    })
+                    .collect()
+            })
+            .collect();
+        rec.log_static(
+            "/sim/aggregates",
+            &LineStrips2D::new(outlines).with_colors([rerun::Color::from_rgb(20, 20, 20)]).with_radii([0.08f32]),
+        )?;
+        self.rec = Some(rec);
+        Ok(())
+    }
+
+    fn record(&mut self, sim: &Simulation, metrics: &StepMetrics) -> Result<()> {
+        let rec = self.rec();
+        rec.set_time_sequence("step", metrics.step as i64);
+        rec.set_duration_secs("sim_time", metrics.sim_time_s);
+        let h = sim.humidity();
+        let (hb, h0) = (self.h_boundary, self.h0);
+        let colors = h.iter().map(|&v| {
+            let c = colormap::humidity_color(v, hb, h0);
+            rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
+        });
+        rec.log("/sim/particles", &Points2D::update_fields().with_colors(colors))?;
+        rec.log(
+            "/sim/particles",
+            &AnyValues::default().with_component_from_data("humidity", f32_column(h.iter().copied())),
+        )?;
+        rec.log("/stats/mean_humidity", &Scalars::single(metrics.mean_humidity))?;
+        Ok(())
+    }
+
+    fn log(&mut self, level: LogLevel, text: &str) {
+        if let Some(rec) = &self.rec {
+            let level = match level {
+                LogLevel::Info => rerun::TextLogLevel::INFO,
+                LogLevel::Warn => rerun::TextLogLevel::WARN,
+                LogLevel::Error => rerun::TextLogLevel::ERROR,
+            };
+            // A log line failing to queue must not stop the run; the file still closes cleanly.
+            rec.log("/log", &TextLog::new(text).with_level(level)).ok();
+        }
+    }
+
+    fn finish(&mut self, _sim: &Simulation, outcome: &RunOutcome) -> Result<()> {
+        let Some(rec) = self.rec.take() else { return Ok(()) };
+        let status = match outcome.status {
+            RunStatus::Completed => "completed",
+            RunStatus::Interrupted => "interrupted",
+        };
+        rec.log(
+            "/log",
+            &TextLog::new(format!(
+                "run {status}: {} steps, {:.3} days simulated, {:.2} s wall",
+                outcome.steps,
+                outcome.sim_time_s / 86_400.0,
+                outcome.timing.total.as_secs_f64()
+            ))
+            .with_level(rerun::TextLogLevel::INFO),
+        )?;
+        rec.flush_blocking().ok();
+        // Dropping the last handle closes the file sink, which writes the footer and joins its
+        // writer thread: only then is the file complete.
+        drop(rec);
+        if let Some(path) = &self.spec.save {
+            let partial = partial_path(path);
+            std::fs::rename(&partial, path)
+                .with_context(|| format!("cannot move {} to {}", partial.display(), path.display()))?;
+        }
+        Ok(())
+    }
+}

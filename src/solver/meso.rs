@@ -1,0 +1,192 @@
+//! Concrete meso-structure: random circular aggregates by take-and-place, the interface
+//! transition zone (ITZ) and the phase of every particle (seed §3.1, SPEC §2).
+
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+use super::geometry::ParticleSet;
+
+/// The material phase of a particle. The numeric values are the recording's `phase` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Phase {
+    Mortar = 0,
+    Itz = 1,
+    Aggregate = 2,
+}
+
+impl Phase {
+    pub const ALL: [Phase; 3] = [Phase::Mortar, Phase::Itz, Phase::Aggregate];
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Mortar => "mortar",
+            Phase::Itz => "itz",
+            Phase::Aggregate => "aggregate",
+        }
+    }
+}
+
+/// One circular aggregate (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aggregate {
+    pub x: f64,
+    pub y: f64,
+    pub radius: f64,
+}
+
+/// What the take-and-place generator is asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MesoConfig {
+    /// Target aggregate area fraction Pa, 0 ≤ Pa < 1.
+    pub pa: f64,
+    /// Smallest aggregate diameter D2 (m).
+    pub d_min: f64,
+    /// Largest aggregate diameter D1 (m).
+    pub d_max: f64,
+    /// Seed of the ChaCha8 generator.
+    pub seed: u64,
+    /// Bound on the number of candidate aggregates drawn before giving up.
+    pub max_attempts: u64,
+}
+
+/// A generated structure.
+#[derive(Clone, Debug)]
+pub struct MesoStructure {
+    pub aggregates: Vec<Aggregate>,
+    /// Aggregate area over disk area, Σ π r² / (π R²).
+    pub area_fraction: f64,
+    /// Candidates drawn.
+    pub attempts: u64,
+}
+
+/// Why a structure could not be made.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MesoError {
+    #[error(
+        "aggregates.pa = {pa} cannot be reached with d = {d_min_mm}–{d_max_mm} mm: after {attempts} \
+         placement attempts the {count} aggregates cover an area fraction of {reached:.4} \
+         (allowed: a pa these sizes can pack, or raise aggregates.max_attempts)"
+    )]
+    Unreachable { pa: f64, d_min_mm: f64, d_max_mm: f64, attempts: u64, count: usize, reached: f64 },
+}
+
+/// Uniform draw in the open interval (0, 1) from 53 random bits. Written out rather than taken
+/// from `rand` so that a seed gives the same structure whatever `rand` version is linked
+/// (SPEC §2: the same preset and seed give the same structure on every machine and version).
+fn open_unit(rng: &mut ChaCha8Rng) -> f64 {
+    ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Take-and-place (seed §3.1 steps 1–4) in a disk of `radius` centred at the origin.
+///
+/// Each candidate takes a centre uniformly in the bounding square and a radius
+/// r = (D2 + (D1 − D2)·q3)/2; it is rejected if it overlaps a placed aggregate (centre distance
+/// below the sum of radii, seed step 3) or is not wholly inside the disk (SPEC §2, assumed).
+/// So that the area fraction lands on Pa instead of overshooting it by up to one aggregate, a
+/// candidate larger than the remaining area is shrunk to fill it exactly, as long as it stays at
+/// least D2 across; generation stops when the remaining area is below one smallest aggregate.
+pub fn generate(config: &MesoConfig, radius: f64) -> Result<MesoStructure, MesoError> {
+    let disk_area = PI * radius * radius;
+    let target_area = config.pa * disk_area;
+    let r_min = 0.5 * config.d_min;
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut aggregates: Vec<Aggregate> = Vec::new();
+    let mut placed_area = 0.0;
+    let mut attempts = 0u64;
+
+    while target_area - placed_area >= PI * r_min * r_min && target_area > 0.0 {
+        if attempts >= config.max_attempts {
+            return Err(MesoError::Unreachable {
+                pa: config.pa,
+                d_min_mm: config.d_min * 1e3,
+                d_max_mm: config.d_max * 1e3,
+                attempts,
+                count: aggregates.len(),
+                reached: placed_area / disk_area,
+            });
+        }
+        attempts += 1;
+        let q1 = open_unit(&mut rng);
+        let q2 = open_unit(&mut rng);
+        let q3 = open_unit(&mut rng);
+        let x = -radius + 2.0 * radius * q1;
+        let y = -radius + 2.0 * radius * q2;
+        let mut r = 0.5 * (config.d_min + (config.d_max - config.d_min) * q3);
+        let deficit = target_area - placed_area;
+        if PI * r * r > deficit {
+            r = (deficit / PI).sqrt().max(r_min);
+        }
+        if (x * x + y * y).sqrt() + r > radius {
+            continue;
+        }
+        let overlaps = aggregates.iter().any(|a| {
+            let (dx, dy) = (a.x - x, a.y - y);
+            dx * dx + dy * dy < (a.radius + r) * (a.radius + r)
+        });
+        if overlaps {
+            continue;
+        }
+        aggregates.push(Aggregate { x, y, radius: r });
+        placed_area += PI * r * r;
+    }
+
+    Ok(MesoStructure { aggregates, area_fraction: placed_area / disk_area, attempts })
+}
+
+/// The phase of each real particle: aggregate inside a circle, ITZ within `itz_width` of an
+/// aggregate surface ("a circle of particles around the aggregate", seed §3.1), mortar elsewhere.
+/// Boundary particles get `Mortar`; they carry humidity only.
+pub fn assign_phases(particles: &ParticleSet, meso: &MesoStructure, itz_width: f64) -> Vec<Phase> {
+    (0..particles.len())
+        .into_par_iter()
+        .map(|i| {
+            if !particles.is_real(i) {
+                return Phase::Mortar;
+            }
+            let (px, py) = (particles.x[i], particles.y[i]);
+            let mut nearest_gap = f64::INFINITY;
+            for a in &meso.aggregates {
+                let d = ((px - a.x).powi(2) + (py - a.y).powi(2)).sqrt() - a.radius;
+                if d <= 0.0 {
+                    return Phase::Aggregate;
+                }
+                nearest_gap = nearest_gap.min(d);
+            }
+            if nearest_gap <= itz_width * (1.0 + 1e-9) {
+                Phase::Itz
+            } else {
+                Phase::Mortar
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(pa: f64, d_min_mm: f64, d_max_mm: f64, seed: u64) -> MesoConfig {
+        MesoConfig { pa, d_min: d_min_mm * 1e-3, d_max: d_max_mm * 1e-3, seed, max_attempts: 1_000_000 }
+    }
+
+    #[test]
+    fn empty_for_zero_pa() {
+        let m = generate(&config(0.0, 2.0, 20.0, 1), 0.05).unwrap();
+        assert!(m.aggregates.is_empty());
+        assert_eq!(m.area_fraction, 0.0);
+    }
+
+    #[test]
+    fn different_seeds_give_different_structures() {
+        let a = generate(&config(0.3, 2.0, 20.0, 1), 0.05).unwrap();
+        let b = generate(&config(0.3, 2.0, 20.0, 2), 0.05).unwrap();
+        assert_ne!(a.aggregates, b.aggregates);
+    }
+}

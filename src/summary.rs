@@ -1,0 +1,149 @@
+//! The run summary `--summary FILE.json` (SPEC §15).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use serde_json::{json, Map, Value};
+
+use crate::preset::Preset;
+use crate::run::{Observer, RunOutcome, RunStatus};
+use crate::solver::meso::Phase;
+use crate::solver::{Simulation, StepMetrics};
+
+/// One recorded step (SPEC §15 `steps`); metrics of effects the scene does not compute are left out.
+#[derive(Clone, Debug, Serialize)]
+pub struct SummaryStep {
+    pub step: u64,
+    pub sim_time_s: f64,
+    pub mean_humidity: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crack_count: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crack_length_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dominant_cracks: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_principal_stress_mpa: Option<f64>,
+}
+
+impl From<&StepMetrics> for SummaryStep {
+    fn from(m: &StepMetrics) -> Self {
+        SummaryStep {
+            step: m.step,
+            sim_time_s: m.sim_time_s,
+            mean_humidity: m.mean_humidity,
+            failed_fraction: m.failed_fraction,
+            crack_count: m.crack_count,
+            crack_length_mm: m.crack_length_mm,
+            dominant_cracks: m.dominant_cracks,
+            max_principal_stress_mpa: m.max_principal_stress_mpa,
+        }
+    }
+}
+
+/// Collects the recorded steps and writes the JSON at the end of the run.
+pub struct SummaryObserver {
+    path: PathBuf,
+    head: Map<String, Value>,
+    steps: Vec<SummaryStep>,
+}
+
+impl SummaryObserver {
+    pub fn new(path: PathBuf) -> Self {
+        SummaryObserver { path, head: Map::new(), steps: Vec::new() }
+    }
+}
+
+/// The TOML values of a preset as JSON.
+fn parameters_json(preset: &Preset) -> Value {
+    let mut map = Map::new();
+    for (k, v) in &preset.values {
+        map.insert(k.clone(), serde_json::to_value(v).unwrap_or(Value::Null));
+    }
+    Value::Object(map)
+}
+
+impl Observer for SummaryObserver {
+    fn start(&mut self, preset: &Preset, sim: &Simulation) -> Result<()> {
+        let counts = sim.phase_counts();
+        let n = sim.particles().n_real;
+        let meso = sim.meso();
+        self.head.insert("preset".into(), json!(preset.name));
+        self.head.insert("description".into(), json!(preset.description));
+        self.head.insert("effects".into(), json!(sim.config().effects.names()));
+        self.head.insert("parameters".into(), parameters_json(preset));
+        self.head.insert(
+            "particles".into(),
+            json!({
+                "total": n,
+                "boundary": sim.particles().n_boundary(),
+                "mortar": counts[Phase::Mortar.index()],
+                "itz": counts[Phase::Itz.index()],
+                "aggregate": counts[Phase::Aggregate.index()],
+            }),
+        );
+        self.head.insert(
+            "aggregates".into(),
+            json!({
+                "count": meso.aggregates.len(),
+                "area_fraction": meso.area_fraction,
+                "particle_fraction": counts[Phase::Aggregate.index()] as f64 / n as f64,
+                "placement_attempts": meso.attempts,
+            }),
+        );
+        Ok(())
+    }
+
+    fn record(&mut self, _sim: &Simulation, metrics: &StepMetrics) -> Result<()> {
+        self.steps.push(metrics.into());
+        Ok(())
+    }
+
+    fn finish(&mut self, _sim: &Simulation, outcome: &RunOutcome) -> Result<()> {
+        let t = &outcome.timing;
+        let c = &outcome.counts;
+        let mut doc = self.head.clone();
+        doc.insert(
+            "status".into(),
+            json!(match outcome.status {
+                RunStatus::Completed => "completed",
+                RunStatus::Interrupted => "interrupted",
+            }),
+        );
+        doc.insert("steps".into(), serde_json::to_value(&self.steps)?);
+        doc.insert(
+            "timing".into(),
+            json!({
+                "setup": t.setup.as_secs_f64(),
+                "diffusion": t.diffusion.as_secs_f64(),
+                "mechanics": t.mechanics.as_secs_f64(),
+                "failure": t.failure.as_secs_f64(),
+                "cracks": t.cracks.as_secs_f64(),
+                "recording": t.recording.as_secs_f64(),
+                "total": t.total.as_secs_f64(),
+            }),
+        );
+        doc.insert(
+            "counts".into(),
+            json!({
+                "steps": outcome.steps,
+                "diffusion_steps": c.diffusion_steps,
+                "cg_iterations": c.cg_iterations,
+                "mechanics_solves": c.mechanics_solves,
+                "mechanics_iterations": c.mechanics_iterations,
+                "failure_checks": c.failure_checks,
+                "crack_analyses": c.crack_analyses,
+            }),
+        );
+        doc.insert("warnings".into(), json!(outcome.warnings));
+        let text = serde_json::to_string_pretty(&Value::Object(doc))?;
+        // Write beside the target and rename, so a reader never sees half a file.
+        let tmp = crate::recording::partial_path(&self.path);
+        std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+        std::fs::rename(&tmp, &self.path).with_context(|| format!("cannot write {}", self.path.display()))?;
+        Ok(())
+    }
+}
