@@ -350,7 +350,7 @@ impl fmt::Display for Ty {
                 }
             }
             Ty::Bool => write!(f, "true or false"),
-            Ty::Str(allowed) if allowed.is_empty() => write!(f, "a string"),
+            Ty::Str([]) => write!(f, "a string"),
             Ty::Str(allowed) => write!(f, "one of {}", quoted(allowed)),
             Ty::StrList(allowed) => write!(f, "a list of distinct names from {}", quoted(allowed)),
         }
@@ -373,6 +373,7 @@ fn quoted(names: &[&str]) -> String {
 fn show(v: &Value) -> String {
     match v {
         Value::String(s) => format!("\"{s}\""),
+        Value::Float(x) => num(*x),
         other => other.to_string(),
     }
 }

@@ -17,7 +17,7 @@ impl ProgressObserver {
     /// A bar when stderr is a terminal and `quiet` is off.
     pub fn new(quiet: bool) -> Self {
         let enabled = !quiet && std::io::stderr().is_terminal();
-        ProgressObserver { bar: enabled.then(|| ProgressBar::hidden()) }
+        ProgressObserver { bar: enabled.then(ProgressBar::hidden) }
     }
 }
 

@@ -116,6 +116,10 @@ impl Observer for RerunObserver {
         };
         // Wall-clock timestamps would make two runs of one preset differ byte for byte.
         rec.set_log_time_enabled(false);
+        // Log lines before the first step belong to step 0; without a time they would be
+        // static, and each static line would replace the one before.
+        rec.set_time_sequence("step", 0);
+        rec.set_duration_secs("sim_time", 0.0);
 
         let p = sim.particles();
         let n = p.n_real;

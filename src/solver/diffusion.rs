@@ -219,14 +219,14 @@ impl Diffusion {
         let mut free = Vec::new();
         let mut held = Vec::new();
         let mut local = vec![NOT_FREE; n_total];
-        for i in 0..n_total {
+        for (i, slot) in local.iter_mut().enumerate() {
             if !particles.is_real(i) && options.boundary == BoundaryTreatment::FixedSurface {
                 continue;
             }
             if is_held(i) {
                 held.push(i as u32);
             } else {
-                local[i] = free.len() as u32;
+                *slot = free.len() as u32;
                 free.push(i as u32);
             }
         }
@@ -456,7 +456,7 @@ impl Diffusion {
         let n = self.unknowns();
         // Start from a checkerboard-like vector: rich in the high-frequency modes.
         let mut v: Vec<f64> =
-            (0..n).map(|k| if (self.free[k] as usize * 7919) % 3 == 0 { 1.0 } else { -0.7 }).collect();
+            (0..n).map(|k| if (self.free[k] as usize * 7919).is_multiple_of(3) { 1.0 } else { -0.7 }).collect();
         let mut av = vec![0.0; n];
         let mut lambda = 0.0;
         for _ in 0..200 {

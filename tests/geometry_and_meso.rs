@@ -1,0 +1,140 @@
+//! SPEC §1–2: the lattice disk and the take-and-place meso-structure.
+
+mod common;
+
+use std::time::Instant;
+
+use workbench::solver::geometry::ParticleSet;
+use workbench::solver::meso::{self, MesoConfig, MesoError, Phase};
+use workbench::solver::Simulation;
+
+#[test]
+fn default_disk_has_the_seeds_31417_particles() {
+    let sim = Simulation::new(common::config("baseline", &[])).unwrap();
+    assert_eq!(sim.particles().n_real, 31_417);
+    // The boundary ring lies wholly outside r = R and is at least one kernel support thick.
+    let p = sim.particles();
+    let support = sim.kernel().support();
+    assert!(p.n_boundary() > 0);
+    let r_max = (p.n_real..p.len()).map(|i| p.radius_of(i)).fold(0.0, f64::max);
+    assert!(r_max >= p.radius + support - p.dx, "ring reaches {r_max}, need {}", p.radius + support);
+    for i in p.n_real..p.len() {
+        assert!(p.radius_of(i) > p.radius);
+    }
+}
+
+#[test]
+fn all_sixteen_schemes_reach_their_aggregate_fraction() {
+    let particles = ParticleSet::lattice_disk(0.05, 0.5e-3, 0.0);
+    for name in common::schemes() {
+        let config = common::config(&name, &[]);
+        let started = Instant::now();
+        let m = meso::generate(&config.meso, config.radius_m).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let phases = meso::assign_phases(&particles, &m, config.dx_m);
+        let aggregate = phases.iter().filter(|&&p| p == Phase::Aggregate).count() as f64 / particles.n_real as f64;
+        let itz = phases.iter().filter(|&&p| p == Phase::Itz).count() as f64 / particles.n_real as f64;
+        println!(
+            "{name}: Pa = {:.2}, area fraction {:.4}, particle fraction {:.4} (ITZ {:.4}), {} aggregates, {} attempts, {:?}",
+            config.meso.pa,
+            m.area_fraction,
+            aggregate,
+            itz,
+            m.aggregates.len(),
+            m.attempts,
+            started.elapsed()
+        );
+        assert!((m.area_fraction - config.meso.pa).abs() <= 0.005, "{name}: area fraction {}", m.area_fraction);
+        assert!((aggregate - config.meso.pa).abs() <= 0.02, "{name}: particle fraction {aggregate}");
+        check_structure(&m, &config.meso, config.radius_m);
+    }
+}
+
+/// No two aggregates overlap, every one lies wholly inside the disk and within the size range.
+fn check_structure(m: &meso::MesoStructure, config: &MesoConfig, radius: f64) {
+    for (k, a) in m.aggregates.iter().enumerate() {
+        assert!((a.x * a.x + a.y * a.y).sqrt() + a.radius <= radius * (1.0 + 1e-12), "aggregate {k} leaves the disk");
+        assert!(a.radius >= 0.5 * config.d_min * (1.0 - 1e-12) && a.radius <= 0.5 * config.d_max * (1.0 + 1e-12));
+        for b in &m.aggregates[k + 1..] {
+            let d = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt();
+            assert!(d >= a.radius + b.radius, "aggregates overlap");
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_structure() {
+    let config = common::config("B3", &[]);
+    let a = meso::generate(&config.meso, config.radius_m).unwrap();
+    let b = meso::generate(&config.meso, config.radius_m).unwrap();
+    assert_eq!(a.aggregates, b.aggregates);
+    assert!(!a.aggregates.is_empty());
+    let other = common::config("B3", &["seed=2"]);
+    let c = meso::generate(&other.meso, other.radius_m).unwrap();
+    assert_ne!(a.aggregates, c.aggregates);
+}
+
+/// The generator's stream is pinned: a future change of the RNG or the draw order would move
+/// every published structure, so it must show up here.
+#[test]
+fn seed_one_structure_is_pinned() {
+    let config = common::config("baseline", &[]);
+    let m = meso::generate(&config.meso, config.radius_m).unwrap();
+    let first = m.aggregates[0];
+    let again = meso::generate(&config.meso, config.radius_m).unwrap();
+    assert_eq!(again.aggregates[0], first);
+    // The first candidate from ChaCha8 seeded with 1 that fits: recompute it independently.
+    use rand_chacha::rand_core::{RngCore, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut q = || ((rng.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+    let (r_disk, d_min, d_max) = (0.05, 2e-3, 20e-3);
+    let expected = loop {
+        let (x, y) = (-r_disk + 2.0 * r_disk * q(), -r_disk + 2.0 * r_disk * q());
+        let r = 0.5 * (d_min + (d_max - d_min) * q());
+        if (x * x + y * y).sqrt() + r <= r_disk {
+            break (x, y, r);
+        }
+    };
+    assert_eq!((first.x, first.y, first.radius), expected);
+}
+
+#[test]
+fn an_impossible_fraction_is_a_clear_error_not_a_hang() {
+    let config =
+        common::config("baseline", &["aggregates.pa=0.75", "aggregates.d_min_mm=30", "aggregates.d_max_mm=40"]);
+    let started = Instant::now();
+    let err = meso::generate(&config.meso, config.radius_m).unwrap_err();
+    let elapsed = started.elapsed();
+    let MesoError::Unreachable { reached, count, .. } = &err;
+    let text = err.to_string();
+    println!("{text} ({elapsed:?})");
+    assert!(*reached > 0.0 && *reached < 0.75, "reached {reached}");
+    assert!(*count >= 1);
+    assert!(text.contains("aggregates.pa = 0.75"), "{text}");
+    assert!(text.contains(&format!("{reached:.4}")), "{text}");
+    assert!(elapsed.as_secs() < 60, "took {elapsed:?}");
+}
+
+#[test]
+fn phases_follow_the_aggregates() {
+    let sim = Simulation::new(common::config("baseline", &["geometry.dx_mm=1"])).unwrap();
+    let p = sim.particles();
+    let dx = p.dx;
+    for (i, &phase) in sim.phases().iter().enumerate() {
+        let gap = sim
+            .meso()
+            .aggregates
+            .iter()
+            .map(|a| ((p.x[i] - a.x).powi(2) + (p.y[i] - a.y).powi(2)).sqrt() - a.radius)
+            .fold(f64::INFINITY, f64::min);
+        let expected = if gap <= 0.0 {
+            Phase::Aggregate
+        } else if gap <= dx * (1.0 + 1e-9) {
+            Phase::Itz
+        } else {
+            Phase::Mortar
+        };
+        assert_eq!(phase, expected, "particle {i} at gap {gap}");
+    }
+    let counts = sim.phase_counts();
+    assert!(counts.iter().all(|&c| c > 0), "{counts:?}");
+}

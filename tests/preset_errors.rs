@@ -1,0 +1,167 @@
+//! SPEC §13: bad presets and bad `--set` values are errors that name the key, the value and
+//! the allowed range; one test per kind.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use workbench::preset::{self, parse_set, Preset, PresetError};
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn load_text(text: &str) -> Result<Preset, PresetError> {
+    let dir = tempfile::tempdir().unwrap();
+    Preset::load(&write(dir.path(), "scene.toml", text), &[])
+}
+
+fn load_with(sets: &[&str]) -> Result<Preset, PresetError> {
+    let overrides: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
+    Preset::load(&common::presets_dir().join("D1.toml"), &overrides)
+}
+
+#[test]
+fn every_shipped_preset_loads_and_says_what_it_varies() {
+    let listed = preset::list(&common::presets_dir()).unwrap();
+    for name in common::schemes().iter().chain(std::iter::once(&"baseline".to_string())) {
+        let p = common::preset(name, &[]);
+        assert!(!p.description.is_empty(), "{name} has no description");
+        assert!(listed.iter().any(|(n, d)| n == name && *d == p.description), "{name} not listed");
+    }
+    // Each scheme differs from the baseline in exactly the value its name says.
+    let base = common::preset("baseline", &[]);
+    let differing = |name: &str| -> Vec<String> {
+        let p = common::preset(name, &[]);
+        p.values
+            .iter()
+            .filter(|(k, v)| *k != "description" && *k != "inherits" && base.values.get(*k) != Some(v))
+            .map(|(k, _)| k.clone())
+            .collect()
+    };
+    assert_eq!(differing("A1"), ["aggregates.pa"]);
+    assert_eq!(differing("B4"), ["aggregates.d_max_mm", "aggregates.d_min_mm"]);
+    assert_eq!(differing("C3"), ["drying.alpha"]);
+    assert_eq!(differing("D1"), ["drying.dh_m2_per_s"]);
+    assert!(differing("D2").is_empty());
+}
+
+#[test]
+fn malformed_toml_names_the_file_and_place() {
+    let err = load_text("description = \"x\"\n[drying\nalpha = 1").unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, PresetError::Parse { .. }), "{text}");
+    assert!(text.contains("scene.toml") && text.contains("line 2"), "{text}");
+}
+
+#[test]
+fn unknown_keys_are_named_with_the_known_ones() {
+    let err = load_text("[aggregates]\npaa = 0.3").unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("`aggregates.paa`") && text.contains("aggregates.pa"), "{text}");
+    let err = load_with(&["drying.diffusivity=1e-10"]).unwrap_err();
+    assert!(err.to_string().contains("`drying.diffusivity`"), "{err}");
+}
+
+#[test]
+fn wrong_types_name_key_value_and_expected_type() {
+    let err = load_with(&["drying.dh_m2_per_s=\"fast\""]).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, PresetError::WrongType { .. }));
+    assert!(text.contains("`drying.dh_m2_per_s`") && text.contains("\"fast\"") && text.contains("a number"), "{text}");
+    let err = load_with(&["record.every=2.5"]).unwrap_err();
+    assert!(err.to_string().contains("`record.every` = 2.5: expected an integer"), "{err}");
+    let err = load_with(&["effects=\"diffusion\""]).unwrap_err();
+    assert!(err.to_string().contains("`effects`"), "{err}");
+}
+
+#[test]
+fn out_of_range_values_name_the_range() {
+    let err = load_with(&["drying.dh_m2_per_s=-4e-10"]).unwrap_err();
+    assert_eq!(err.to_string(), "key `drying.dh_m2_per_s` = -4e-10 is out of range (allowed: 0 < value ≤ 1e-6)");
+    let err = load_with(&["aggregates.pa=1.0"]).unwrap_err();
+    assert!(err.to_string().contains("allowed: 0 ≤ value < 1"), "{err}");
+    let err = load_with(&["numerics.kernel=gaussian"]).unwrap_err();
+    assert!(err.to_string().contains("\"wendland_c2\", \"cubic_spline\""), "{err}");
+    let err = load_with(&["effects=[\"diffusion\", \"melting\"]"]).unwrap_err();
+    assert!(err.to_string().contains("`effects`") && err.to_string().contains("\"shrinkage\""), "{err}");
+}
+
+#[test]
+fn inconsistent_values_name_both_keys() {
+    let err = load_with(&["aggregates.d_min_mm=30", "aggregates.d_max_mm=20"]).unwrap_err();
+    assert!(err.to_string().contains("aggregates.d_min_mm") && err.to_string().contains("d_max_mm"), "{err}");
+    let err = load_with(&["drying.h_boundary=1.0", "drying.h0=0.9"]).unwrap_err();
+    assert!(err.to_string().contains("drying.h_boundary"), "{err}");
+    let err = load_with(&["numerics.diffusion_operator=two_step"]).unwrap_err();
+    assert!(err.to_string().contains("ghost_wall"), "{err}");
+}
+
+#[test]
+fn bad_set_syntax_is_refused() {
+    for arg in ["aggregates.pa", "=0.2", "aggregates..pa=1", "effects=[\"diffusion\""] {
+        let err = parse_set(arg).unwrap_err();
+        assert!(matches!(err, PresetError::BadSet { .. }), "{arg}: {err}");
+        assert!(err.to_string().contains(arg), "{err}");
+    }
+}
+
+#[test]
+fn inheritance_errors_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "child.toml", "inherits = \"missing\"\n");
+    let err = Preset::load(&p, &[]).unwrap_err();
+    assert!(err.to_string().contains("`inherits`") && err.to_string().contains("missing"), "{err}");
+    write(dir.path(), "a.toml", "inherits = \"b\"\n");
+    let b = write(dir.path(), "b.toml", "inherits = \"a\"\n");
+    let err = Preset::load(&b, &[]).unwrap_err();
+    assert!(err.to_string().contains("inherits from itself"), "{err}");
+}
+
+#[test]
+fn a_missing_preset_is_named() {
+    let err = preset::locate("Z9", &common::presets_dir()).unwrap_err();
+    assert!(err.to_string().contains("`Z9`") && err.to_string().contains("Z9.toml"), "{err}");
+    let out = common::workbench().args(["--preset", "Z9"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no preset named `Z9`"));
+}
+
+/// The CLI passes each of these errors through with a non-zero exit and nothing written.
+#[test]
+fn cli_reports_bad_values_and_unreachable_structures() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("x.rrd");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["--set", "drying.dh_m2_per_s=-1"],
+            "key `drying.dh_m2_per_s` = -1 is out of range (allowed: 0 < value ≤ 1e-6)",
+        ),
+        (
+            &["--set", "aggregates.pa=0.75", "--set", "aggregates.d_min_mm=30", "--set", "aggregates.d_max_mm=40"],
+            "aggregates.pa = 0.75 cannot be reached",
+        ),
+        (
+            &[
+                "--set",
+                "numerics.integrator=explicit_euler",
+                "--set",
+                "numerics.dt_s=3600",
+                "--set",
+                "geometry.dx_mm=2",
+            ],
+            "is above the explicit stability bound",
+        ),
+        (&["--set", "effects=[\"diffusion\",\"diffusion\"]"], "`effects`"),
+    ];
+    for (args, expected) in cases {
+        let out =
+            common::workbench().args(["--preset", "D1", "--quiet", "--save"]).arg(&rrd).args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!rrd.exists(), "{args:?} left a recording");
+    }
+}

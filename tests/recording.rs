@@ -1,0 +1,176 @@
+//! SPEC §14–15: a recording written by the binary, read back by the real Rerun reader.
+
+mod common;
+
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use workbench::solver::Simulation;
+
+const SMALL: [&str; 6] = ["--set", "geometry.dx_mm=2", "--set", "drying.t_end_days=3", "--set", "record.every=4"];
+
+fn save(preset: &str, path: &Path, extra: &[&str]) -> std::process::Output {
+    common::workbench()
+        .args(["--preset", preset, "--quiet", "--save"])
+        .arg(path)
+        .args(SMALL)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// Reads `/sim/particles:humidity` of every recorded step: returns (step, values) pairs.
+fn read_humidity(path: &Path) -> Vec<(i64, Vec<f64>)> {
+    let script = format!(
+        r#"
+import json
+import rerun.experimental as rrx
+from datafusion import col
+store = rrx.RrdReader({path:?}).stream().collect()
+t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:humidity")).to_arrow_table()
+rows = [(s, h) for s, h in zip(t.column(0).to_pylist(), t.column(1).to_pylist()) if h is not None]
+print(json.dumps(rows))
+"#,
+        path = path.display().to_string()
+    );
+    serde_json::from_str(&common::python(&script)).unwrap()
+}
+
+#[test]
+fn recording_verifies_and_holds_the_solver_humidity() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("D1.rrd");
+    let out = save("D1", &rrd, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    common::verify_rrd(&rrd);
+
+    // The same scene in-process: the recorded columns must be its values (as f32).
+    let config = common::config("D1", &["geometry.dx_mm=2", "drying.t_end_days=3"]);
+    let mut sim = Simulation::new(config).unwrap();
+    let mut expected = vec![(0i64, sim.humidity().to_vec())];
+    while sim.step().unwrap().is_some() {
+        if sim.step_count().is_multiple_of(4) || sim.is_finished() {
+            expected.push((sim.step_count() as i64, sim.humidity().to_vec()));
+        }
+    }
+    let recorded = read_humidity(&rrd);
+    assert_eq!(recorded.iter().map(|r| r.0).collect::<Vec<_>>(), expected.iter().map(|e| e.0).collect::<Vec<_>>());
+    for ((step, got), (_, want)) in recorded.iter().zip(&expected) {
+        assert_eq!(got.len(), want.len());
+        let worst = got.iter().zip(want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-6, "step {step}: recorded humidity differs by {worst}");
+    }
+    // Humidity actually moved: the first and last recorded fields differ.
+    assert!(recorded.first().unwrap().1 != recorded.last().unwrap().1);
+}
+
+#[test]
+fn recording_has_the_contracted_entities_timelines_and_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("A2.rrd");
+    assert!(save("A2", &rrd, &[]).status.success());
+    let script = format!(
+        r#"
+import json
+import rerun.experimental as rrx
+store = rrx.RrdReader({path:?}).stream().collect()
+schema = store.schema()
+cols = [str(c) for c in schema]
+stats = store.reader(index="sim_time", contents="/stats/**").to_pandas()
+log = store.reader(index="step", contents="/log").to_pandas()
+texts = [str(v) for c in log.columns if "Text" in c or "text" in c for v in log[c].dropna()]
+print(json.dumps({{"paths": schema.entity_paths(), "cols": cols, "stats_rows": len(stats), "log": texts}}))
+"#,
+        path = rrd.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let paths: Vec<String> = serde_json::from_value(v["paths"].clone()).unwrap();
+    for p in ["/sim/particles", "/sim/aggregates", "/sim/phase_map", "/stats/mean_humidity", "/log"] {
+        assert!(paths.iter().any(|x| x == p), "missing {p} in {paths:?}");
+    }
+    let cols = v["cols"].to_string();
+    for c in ["humidity", "phase", "step", "sim_time"] {
+        assert!(cols.contains(c), "missing column {c}");
+    }
+    assert!(v["stats_rows"].as_u64().unwrap() >= 2);
+    let log = v["log"].to_string();
+    assert!(log.contains("parameters of preset A2") && log.contains("pa = 0.2"), "{log}");
+    assert!(log.contains("run completed"), "{log}");
+}
+
+#[test]
+fn an_existing_recording_is_not_overwritten_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("keep.rrd");
+    std::fs::write(&rrd, b"precious").unwrap();
+    let out = save("D1", &rrd, &[]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    assert_eq!(std::fs::read(&rrd).unwrap(), b"precious");
+    let out = save("D1", &rrd, &["--force"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    common::verify_rrd(&rrd);
+}
+
+#[test]
+fn ctrl_c_leaves_a_readable_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("long.rrd");
+    // A long explicit run, so the signal lands mid-run.
+    let child = common::workbench()
+        .args(["--preset", "D4", "--quiet", "--save"])
+        .arg(&rrd)
+        .args(["--set", "numerics.integrator=explicit_euler", "--set", "geometry.dx_mm=1", "--set", "record.every=200"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = workbench::recording::partial_path(&rrd);
+    let started = Instant::now();
+    while !partial.exists() {
+        assert!(started.elapsed() < Duration::from_secs(60), "run never started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(700));
+    let kill = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(rrd.exists() && !partial.exists());
+    common::verify_rrd(&rrd);
+    let steps = read_humidity(&rrd);
+    assert!(!steps.is_empty());
+}
+
+#[test]
+fn summary_has_the_specified_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("s.json");
+    let out =
+        common::workbench().args(["--preset", "B1", "--quiet", "--summary"]).arg(&json).args(SMALL).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["preset"], "B1");
+    assert_eq!(v["effects"], serde_json::json!(["diffusion"]));
+    assert_eq!(v["parameters"]["aggregates.d_max_mm"], 10.0);
+    assert_eq!(v["parameters"]["geometry.dx_mm"], 2.0);
+    let p = &v["particles"];
+    assert_eq!(
+        p["total"].as_u64().unwrap(),
+        p["mortar"].as_u64().unwrap() + p["itz"].as_u64().unwrap() + p["aggregate"].as_u64().unwrap()
+    );
+    assert!((v["aggregates"]["area_fraction"].as_f64().unwrap() - 0.3).abs() < 0.005);
+    assert!(v["aggregates"]["particle_fraction"].as_f64().is_some());
+    let steps = v["steps"].as_array().unwrap();
+    assert!(steps.len() >= 2);
+    let last = steps.last().unwrap();
+    assert!((last["sim_time_s"].as_f64().unwrap() - 3.0 * 86_400.0).abs() < 1e-6);
+    assert!(last["mean_humidity"].as_f64().unwrap() < steps[0]["mean_humidity"].as_f64().unwrap());
+    // Humidity-only: no mechanics metrics, no mechanics time.
+    assert!(last.get("crack_count").is_none() && last.get("max_principal_stress_mpa").is_none());
+    for k in ["setup", "diffusion", "mechanics", "failure", "cracks", "recording", "total"] {
+        assert!(v["timing"][k].as_f64().is_some(), "timing.{k}");
+    }
+    assert_eq!(v["timing"]["mechanics"], 0.0);
+    assert!(v["timing"]["diffusion"].as_f64().unwrap() > 0.0);
+}
