@@ -31,6 +31,17 @@ pub fn humidity_color(h: f64, h_boundary: f64, h0: f64) -> [u8; 4] {
     viridis((h - h_boundary) / span)
 }
 
+/// Stress colour: blue in compression, white at zero, red in tension, saturating at ±`scale`.
+pub fn stress_color(stress: f64, scale: f64) -> [u8; 4] {
+    let t = if stress.is_finite() { (stress / scale.max(1e-12)).clamp(-1.0, 1.0) } else { 0.0 };
+    let fade = |full: u8| (255.0 + (full as f64 - 255.0) * t.abs()).round() as u8;
+    if t >= 0.0 {
+        [255, fade(40), fade(30), 255]
+    } else {
+        [fade(30), fade(80), 255, 255]
+    }
+}
+
 /// Phase colours: mortar grey, ITZ orange, aggregate dark blue-grey.
 pub fn phase_color(phase: u8) -> [u8; 4] {
     match phase {

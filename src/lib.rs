@@ -4,6 +4,9 @@
 //! thin layers a run passes through: [`preset`] (files → configuration), [`run`] (stepping and
 //! observers), [`recording`] (Rerun), [`summary`] (JSON), [`progress`].
 
+// Index loops over parallel per-particle arrays (structure of arrays) read better than zips.
+#![allow(clippy::needless_range_loop)]
+
 pub mod colormap;
 pub mod preset;
 pub mod progress;

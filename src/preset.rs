@@ -9,13 +9,15 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, DiffusionOptions, Integrator};
+use crate::solver::failure::FailureOptions;
 use crate::solver::kernel::KernelKind;
 use crate::solver::materials::{Materials, PhaseMaterial};
+use crate::solver::mechanics::{MechanicsOptions, MechanicsSolverKind};
 use crate::solver::meso::MesoConfig;
 use crate::solver::{Effects, SimulationConfig, TimeStepping};
 
 /// Effects this build can compute.
-pub const AVAILABLE_EFFECTS: &[&str] = &["diffusion"];
+pub const AVAILABLE_EFFECTS: &[&str] = &["diffusion", "shrinkage", "cracking"];
 /// Effects SPEC §8 names.
 pub const ALL_EFFECTS: &[&str] = &["diffusion", "shrinkage", "cracking"];
 
@@ -87,247 +89,70 @@ const KERNELS: &[&str] = &["wendland_c2", "cubic_spline"];
 const OPERATORS: &[&str] = &["single_pass", "two_step"];
 const BOUNDARIES: &[&str] = &["ghost_wall", "ghost_ring", "fixed_surface"];
 const INTEGRATORS: &[&str] = &["crank_nicolson", "implicit_euler", "explicit_euler"];
+const MECHANICS_SOLVERS: &[&str] = &["total_lagrangian_cg", "dynamic_relaxation"];
 
 /// Every key a preset may hold. The first block is the fixed contract of SPEC §13.
+#[rustfmt::skip]
 const KEYS: &[KeySpec] = &[
     KeySpec { path: "description", ty: Ty::Str(&[]), default: Default::S(""), help: "what this preset varies" },
-    KeySpec {
-        path: "inherits",
-        ty: Ty::Str(&[]),
-        default: Default::Unset,
-        help: "preset this one extends (a name beside it, or a path)",
-    },
-    KeySpec {
-        path: "effects",
-        ty: Ty::StrList(ALL_EFFECTS),
-        default: Default::L(&["diffusion"]),
-        help: "physics to compute (SPEC §8)",
-    },
-    KeySpec {
-        path: "seed",
-        ty: Ty::Int { min: 0, max: i64::MAX },
-        default: Default::I(1),
-        help: "meso-structure seed",
-    },
-    KeySpec {
-        path: "geometry.diameter_mm",
-        ty: float(1.0, 10_000.0, false, false),
-        default: Default::F(100.0),
-        help: "disk diameter (mm)",
-    },
-    KeySpec {
-        path: "geometry.dx_mm",
-        ty: float(0.01, 50.0, false, false),
-        default: Default::F(0.5),
-        help: "particle spacing (mm)",
-    },
-    KeySpec {
-        path: "geometry.h_over_dx",
-        ty: float(1.0, 3.0, false, false),
-        default: Default::F(1.3),
-        help: "smoothing length over spacing",
-    },
-    KeySpec {
-        path: "aggregates.pa",
-        ty: float(0.0, 1.0, false, true),
-        default: Default::F(0.3),
-        help: "aggregate area fraction",
-    },
-    KeySpec {
-        path: "aggregates.d_min_mm",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(2.0),
-        help: "smallest aggregate diameter (mm)",
-    },
-    KeySpec {
-        path: "aggregates.d_max_mm",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(20.0),
-        help: "largest aggregate diameter (mm)",
-    },
-    KeySpec {
-        path: "aggregates.max_attempts",
-        ty: Ty::Int { min: 1, max: 1_000_000_000 },
-        default: Default::I(2_000_000),
-        help: "placement attempts before giving up",
-    },
-    KeySpec {
-        path: "drying.h0",
-        ty: float(0.0, 1.0, true, false),
-        default: Default::F(1.0),
-        help: "initial relative humidity",
-    },
-    KeySpec {
-        path: "drying.h_boundary",
-        ty: float(0.0, 1.0, false, false),
-        default: Default::F(0.45),
-        help: "boundary relative humidity",
-    },
-    KeySpec {
-        path: "drying.t_end_days",
-        ty: float(0.0, 36_500.0, true, false),
-        default: Default::F(28.0),
-        help: "drying time (days)",
-    },
-    KeySpec {
-        path: "drying.dh_m2_per_s",
-        ty: float(0.0, 1e-6, true, false),
-        default: Default::F(4e-10),
-        help: "mortar humidity diffusivity (m²/s)",
-    },
-    KeySpec {
-        path: "drying.alpha",
-        ty: float(0.0, 0.01, false, false),
-        default: Default::F(2e-4),
-        help: "shrinkage coefficient per unit humidity",
-    },
-    KeySpec {
-        path: "record.every",
-        ty: Ty::Int { min: 1, max: 1_000_000_000 },
-        default: Default::I(1),
-        help: "record every N steps",
-    },
+    KeySpec { path: "inherits", ty: Ty::Str(&[]), default: Default::Unset, help: "preset this one extends (a name beside it, or a path)" },
+    KeySpec { path: "effects", ty: Ty::StrList(ALL_EFFECTS), default: Default::L(&["diffusion"]), help: "physics to compute (SPEC §8)" },
+    KeySpec { path: "seed", ty: Ty::Int { min: 0, max: i64::MAX }, default: Default::I(1), help: "meso-structure seed" },
+    KeySpec { path: "geometry.diameter_mm", ty: float(1.0, 10_000.0, false, false), default: Default::F(100.0), help: "disk diameter (mm)" },
+    KeySpec { path: "geometry.dx_mm", ty: float(0.01, 50.0, false, false), default: Default::F(0.5), help: "particle spacing (mm)" },
+    KeySpec { path: "geometry.h_over_dx", ty: float(1.0, 3.0, false, false), default: Default::F(1.3), help: "smoothing length over spacing" },
+    KeySpec { path: "aggregates.pa", ty: float(0.0, 1.0, false, true), default: Default::F(0.3), help: "aggregate area fraction" },
+    KeySpec { path: "aggregates.d_min_mm", ty: float(0.0, 1000.0, true, false), default: Default::F(2.0), help: "smallest aggregate diameter (mm)" },
+    KeySpec { path: "aggregates.d_max_mm", ty: float(0.0, 1000.0, true, false), default: Default::F(20.0), help: "largest aggregate diameter (mm)" },
+    KeySpec { path: "aggregates.max_attempts", ty: Ty::Int { min: 1, max: 1_000_000_000 }, default: Default::I(2_000_000), help: "placement attempts before giving up" },
+    KeySpec { path: "drying.h0", ty: float(0.0, 1.0, true, false), default: Default::F(1.0), help: "initial relative humidity" },
+    KeySpec { path: "drying.h_boundary", ty: float(0.0, 1.0, false, false), default: Default::F(0.45), help: "boundary relative humidity" },
+    KeySpec { path: "drying.t_end_days", ty: float(0.0, 36_500.0, true, false), default: Default::F(28.0), help: "drying time (days)" },
+    KeySpec { path: "drying.dh_m2_per_s", ty: float(0.0, 1e-6, true, false), default: Default::F(4e-10), help: "mortar humidity diffusivity (m²/s)" },
+    KeySpec { path: "drying.alpha", ty: float(0.0, 0.01, false, false), default: Default::F(2e-4), help: "shrinkage coefficient per unit humidity" },
+    KeySpec { path: "record.every", ty: Ty::Int { min: 1, max: 1_000_000_000 }, default: Default::I(1), help: "record every N steps" },
     // Materials (SPEC §3).
-    KeySpec {
-        path: "materials.mortar.e_gpa",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(28.0),
-        help: "Young's modulus (GPa)",
-    },
-    KeySpec {
-        path: "materials.mortar.nu",
-        ty: float(0.0, 0.5, false, true),
-        default: Default::F(0.2),
-        help: "Poisson's ratio",
-    },
-    KeySpec {
-        path: "materials.mortar.strength_mpa",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(2.0),
-        help: "tensile strength (MPa)",
-    },
-    KeySpec {
-        path: "materials.mortar.density_kg_m3",
-        ty: float(0.0, 100_000.0, true, false),
-        default: Default::F(2200.0),
-        help: "density (kg/m³)",
-    },
-    KeySpec {
-        path: "materials.itz.e_gpa",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(24.0),
-        help: "Young's modulus (GPa)",
-    },
-    KeySpec {
-        path: "materials.itz.nu",
-        ty: float(0.0, 0.5, false, true),
-        default: Default::F(0.2),
-        help: "Poisson's ratio",
-    },
-    KeySpec {
-        path: "materials.itz.strength_mpa",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(1.0),
-        help: "tensile strength (MPa)",
-    },
-    KeySpec {
-        path: "materials.itz.density_kg_m3",
-        ty: float(0.0, 100_000.0, true, false),
-        default: Default::F(2100.0),
-        help: "density (kg/m³)",
-    },
-    KeySpec {
-        path: "materials.itz.diffusivity_ratio",
-        ty: float(0.0, 1e6, true, false),
-        default: Default::F(2.0),
-        help: "ITZ diffusivity / Dh",
-    },
-    KeySpec {
-        path: "materials.aggregate.e_gpa",
-        ty: float(0.0, 1000.0, true, false),
-        default: Default::F(72.0),
-        help: "Young's modulus (GPa)",
-    },
-    KeySpec {
-        path: "materials.aggregate.nu",
-        ty: float(0.0, 0.5, false, true),
-        default: Default::F(0.2),
-        help: "Poisson's ratio",
-    },
-    KeySpec {
-        path: "materials.aggregate.density_kg_m3",
-        ty: float(0.0, 100_000.0, true, false),
-        default: Default::F(2650.0),
-        help: "density (kg/m³)",
-    },
-    KeySpec {
-        path: "materials.aggregate.diffusivity_ratio",
-        ty: float(0.0, 1e6, true, false),
-        default: Default::F(0.01),
-        help: "aggregate diffusivity / Dh",
-    },
+    KeySpec { path: "materials.mortar.e_gpa", ty: float(0.0, 1000.0, true, false), default: Default::F(28.0), help: "Young's modulus (GPa)" },
+    KeySpec { path: "materials.mortar.nu", ty: float(0.0, 0.5, false, true), default: Default::F(0.2), help: "Poisson's ratio" },
+    KeySpec { path: "materials.mortar.strength_mpa", ty: float(0.0, 1000.0, true, false), default: Default::F(2.0), help: "tensile strength (MPa)" },
+    KeySpec { path: "materials.mortar.density_kg_m3", ty: float(0.0, 100_000.0, true, false), default: Default::F(2200.0), help: "density (kg/m³)" },
+    KeySpec { path: "materials.itz.e_gpa", ty: float(0.0, 1000.0, true, false), default: Default::F(24.0), help: "Young's modulus (GPa)" },
+    KeySpec { path: "materials.itz.nu", ty: float(0.0, 0.5, false, true), default: Default::F(0.2), help: "Poisson's ratio" },
+    KeySpec { path: "materials.itz.strength_mpa", ty: float(0.0, 1000.0, true, false), default: Default::F(1.0), help: "tensile strength (MPa)" },
+    KeySpec { path: "materials.itz.density_kg_m3", ty: float(0.0, 100_000.0, true, false), default: Default::F(2100.0), help: "density (kg/m³)" },
+    KeySpec { path: "materials.itz.diffusivity_ratio", ty: float(0.0, 1e6, true, false), default: Default::F(2.0), help: "ITZ diffusivity / Dh" },
+    KeySpec { path: "materials.aggregate.e_gpa", ty: float(0.0, 1000.0, true, false), default: Default::F(72.0), help: "Young's modulus (GPa)" },
+    KeySpec { path: "materials.aggregate.nu", ty: float(0.0, 0.5, false, true), default: Default::F(0.2), help: "Poisson's ratio" },
+    KeySpec { path: "materials.aggregate.density_kg_m3", ty: float(0.0, 100_000.0, true, false), default: Default::F(2650.0), help: "density (kg/m³)" },
+    KeySpec { path: "materials.aggregate.diffusivity_ratio", ty: float(0.0, 1e6, true, false), default: Default::F(0.01), help: "aggregate diffusivity / Dh" },
     // Numerics (SPEC §4, §11).
     KeySpec { path: "numerics.kernel", ty: Ty::Str(KERNELS), default: Default::S("wendland_c2"), help: "SPH kernel" },
-    KeySpec {
-        path: "numerics.kernel_correction",
-        ty: Ty::Bool,
-        default: Default::B(true),
-        help: "renormalise operators on the lattice stencil",
-    },
-    KeySpec {
-        path: "numerics.diffusion_operator",
-        ty: Ty::Str(OPERATORS),
-        default: Default::S("single_pass"),
-        help: "humidity operator",
-    },
-    KeySpec {
-        path: "numerics.boundary",
-        ty: Ty::Str(BOUNDARIES),
-        default: Default::S("ghost_wall"),
-        help: "boundary humidity treatment",
-    },
-    KeySpec {
-        path: "numerics.integrator",
-        ty: Ty::Str(INTEGRATORS),
-        default: Default::S("crank_nicolson"),
-        help: "time integrator",
-    },
-    KeySpec {
-        path: "numerics.dt_s",
-        ty: float(0.0, 1e9, true, false),
-        default: Default::Unset,
-        help: "fixed time step (s); unset: ramp (implicit) or 0.9 of the bound (explicit)",
-    },
-    KeySpec {
-        path: "numerics.dt_initial_s",
-        ty: float(0.0, 1e9, true, false),
-        default: Default::F(60.0),
-        help: "first step of the ramp (s)",
-    },
-    KeySpec {
-        path: "numerics.dt_growth",
-        ty: float(1.0, 10.0, false, false),
-        default: Default::F(1.1),
-        help: "ramp growth factor per step",
-    },
-    KeySpec {
-        path: "numerics.dt_max_s",
-        ty: float(0.0, 1e9, true, false),
-        default: Default::F(86_400.0),
-        help: "largest ramp step (s)",
-    },
-    KeySpec {
-        path: "numerics.cg_tolerance",
-        ty: float(0.0, 1e-2, true, false),
-        default: Default::F(1e-8),
-        help: "implicit solve: ‖residual‖₂ bound",
-    },
-    KeySpec {
-        path: "numerics.cg_max_iterations",
-        ty: Ty::Int { min: 1, max: 10_000_000 },
-        default: Default::I(20_000),
-        help: "implicit solve: iteration cap",
-    },
+    KeySpec { path: "numerics.kernel_correction", ty: Ty::Bool, default: Default::B(true), help: "renormalise operators on the lattice stencil" },
+    KeySpec { path: "numerics.diffusion_operator", ty: Ty::Str(OPERATORS), default: Default::S("single_pass"), help: "humidity operator" },
+    KeySpec { path: "numerics.boundary", ty: Ty::Str(BOUNDARIES), default: Default::S("ghost_wall"), help: "boundary humidity treatment" },
+    KeySpec { path: "numerics.integrator", ty: Ty::Str(INTEGRATORS), default: Default::S("crank_nicolson"), help: "time integrator" },
+    KeySpec { path: "numerics.dt_s", ty: float(0.0, 1e9, true, false), default: Default::Unset, help: "fixed time step (s); unset: ramp (implicit) or 0.9 of the bound (explicit)" },
+    KeySpec { path: "numerics.dt_initial_s", ty: float(0.0, 1e9, true, false), default: Default::F(60.0), help: "first step of the ramp (s)" },
+    KeySpec { path: "numerics.dt_growth", ty: float(1.0, 10.0, false, false), default: Default::F(1.1), help: "ramp growth factor per step" },
+    KeySpec { path: "numerics.dt_max_s", ty: float(0.0, 1e9, true, false), default: Default::F(86_400.0), help: "largest ramp step (s)" },
+    KeySpec { path: "numerics.cg_tolerance", ty: float(0.0, 1e-2, true, false), default: Default::F(1e-8), help: "implicit solve: ‖residual‖₂ bound" },
+    KeySpec { path: "numerics.cg_max_iterations", ty: Ty::Int { min: 1, max: 10_000_000 }, default: Default::I(20_000), help: "implicit solve: iteration cap" },
+    // Mechanics (SPEC §5–6).
+    KeySpec { path: "mechanics.solver", ty: Ty::Str(MECHANICS_SOLVERS), default: Default::S("total_lagrangian_cg"), help: "quasi-static solver" },
+    KeySpec { path: "mechanics.tolerance", ty: float(0.0, 0.1, true, false), default: Default::F(1e-5), help: "equilibrium: relative residual force" },
+    KeySpec { path: "mechanics.max_iterations", ty: Ty::Int { min: 1, max: 100_000_000 }, default: Default::I(50_000), help: "equilibrium: iteration budget per solve" },
+    KeySpec { path: "mechanics.coarse_blocks", ty: Ty::Int { min: 0, max: 1000 }, default: Default::I(32), help: "blocks across the disk in the CG coarse space (0: block-Jacobi only)" },
+    KeySpec { path: "mechanics.hourglass", ty: float(0.0, 100.0, false, false), default: Default::F(1.0), help: "hourglass penalty γ (total_lagrangian_cg)" },
+    KeySpec { path: "mechanics.round_iterations", ty: Ty::Int { min: 0, max: 100_000_000 }, default: Default::I(0), help: "iteration cap of the solves between failure rounds (0: full solves)" },
+    KeySpec { path: "mechanics.strain_tolerance", ty: float(0.0, 1e-2, false, false), default: Default::F(5e-7), help: "re-solve when α(h0 − h) moved by more than this" },
+    KeySpec { path: "mechanics.viscosity_alpha", ty: float(0.0, 10.0, false, false), default: Default::F(1.0), help: "artificial viscosity α_Π (dynamic_relaxation)" },
+    KeySpec { path: "mechanics.viscosity_beta", ty: float(0.0, 10.0, false, false), default: Default::F(0.0), help: "artificial viscosity β_Π (dynamic_relaxation)" },
+    KeySpec { path: "mechanics.artificial_stress", ty: float(0.0, 1.0, false, false), default: Default::F(0.3), help: "artificial stress ε (dynamic_relaxation)" },
+    KeySpec { path: "mechanics.artificial_stress_exponent", ty: Ty::Int { min: 1, max: 16 }, default: Default::I(4), help: "artificial stress exponent n (dynamic_relaxation)" },
+    // Failure and cracks (SPEC §7).
+    KeySpec { path: "cracks.failure_band", ty: float(0.0, 1.0, false, false), default: Default::F(0.05), help: "per round, fail the over-stressed within this band of the most critical" },
+    KeySpec { path: "cracks.max_rounds", ty: Ty::Int { min: 1, max: 1_000_000 }, default: Default::I(2_000), help: "fail-and-re-solve rounds allowed per step" },
+    KeySpec { path: "cracks.dominant_length_mm", ty: float(0.0, 1000.0, true, false), default: Default::F(10.0), help: "a crack at least this long is dominant (mm)" },
 ];
 
 fn spec(path: &str) -> Option<&'static KeySpec> {
@@ -800,6 +625,24 @@ impl Preset {
                 dt_growth: self.f64("numerics.dt_growth"),
                 dt_max_s: self.f64("numerics.dt_max_s"),
             },
+            mechanics: MechanicsOptions {
+                solver: MechanicsSolverKind::from_name(self.str("mechanics.solver")).expect("validated"),
+                tolerance: self.f64("mechanics.tolerance"),
+                max_iterations: self.i64("mechanics.max_iterations") as usize,
+                hourglass: self.f64("mechanics.hourglass"),
+                coarse_blocks: self.i64("mechanics.coarse_blocks") as usize,
+                strain_tolerance: self.f64("mechanics.strain_tolerance"),
+                round_iterations: self.i64("mechanics.round_iterations") as usize,
+                viscosity_alpha: self.f64("mechanics.viscosity_alpha"),
+                viscosity_beta: self.f64("mechanics.viscosity_beta"),
+                artificial_stress: self.f64("mechanics.artificial_stress"),
+                artificial_stress_exponent: self.i64("mechanics.artificial_stress_exponent") as i32,
+            },
+            failure: FailureOptions {
+                band: self.f64("cracks.failure_band"),
+                max_rounds: self.i64("cracks.max_rounds") as usize,
+            },
+            dominant_crack_length_m: 1e-3 * self.f64("cracks.dominant_length_mm"),
         }
     }
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
-use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, TextLogView, TimeSeriesView, Vertical};
+use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, Tabs, TextLogView, TimeSeriesView, Vertical};
 use rerun::external::arrow::array::{ArrayRef, Float32Array, UInt8Array};
 use rerun::{AnyValues, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder, Scalars, TextLog};
 
@@ -53,19 +53,27 @@ pub fn check_destination(path: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-/// The default layout: humidity and phase side by side, the metric plots and the log.
-pub fn default_blueprint(with_mechanics: bool) -> Blueprint {
-    let mut views: Vec<rerun::blueprint::ContainerLike> = vec![
-        Spatial2DView::new("Humidity").with_origin("/").with_contents(["/sim/particles", "/sim/aggregates"]).into(),
-        Spatial2DView::new("Phases").with_origin("/").with_contents(["/sim/phase_map", "/sim/aggregates"]).into(),
-    ];
-    if with_mechanics {
+/// The default layout: humidity beside the damage-and-cracks view (with cracking) and the
+/// stress and phase maps, the metric plots and the log below.
+pub fn default_blueprint(with_stress: bool, with_cracks: bool) -> Blueprint {
+    let humidity = Spatial2DView::new("Humidity").with_origin("/").with_contents(["/sim/particles", "/sim/aggregates"]);
+    let phases = Spatial2DView::new("Phases").with_origin("/").with_contents(["/sim/phase_map", "/sim/aggregates"]);
+    let mut views: Vec<rerun::blueprint::ContainerLike> = vec![humidity.into()];
+    if with_cracks {
         views.push(
             Spatial2DView::new("Damage and cracks")
                 .with_origin("/")
-                .with_contents(["/sim/aggregates", "/sim/damage", "/sim/cracks"])
+                .with_contents(["/sim/phase_map", "/sim/aggregates", "/sim/damage", "/sim/cracks"])
                 .into(),
         );
+    }
+    if with_stress {
+        let stress = Spatial2DView::new("Max principal stress")
+            .with_origin("/")
+            .with_contents(["/sim/stress_map", "/sim/aggregates"]);
+        views.push(Tabs::new([stress.into(), phases.into()]).into());
+    } else {
+        views.push(phases.into());
     }
     let plots = Vertical::new([
         TimeSeriesView::new("Metrics").with_origin("/stats").into(),
@@ -80,6 +88,11 @@ pub struct RerunObserver {
     rec: Option<RecordingStream>,
     h_boundary: f64,
     h0: f64,
+    /// Particle positions in viewer coordinates (mm, y up).
+    positions: Vec<[f32; 2]>,
+    radius_mm: f32,
+    /// Stress that maps to the ends of the stress colour scale (MPa).
+    stress_scale_mpa: f64,
 }
 
 impl RerunObserver {
@@ -87,7 +100,15 @@ impl RerunObserver {
         if let Some(path) = &spec.save {
             check_destination(path, spec.force)?;
         }
-        Ok(RerunObserver { spec, rec: None, h_boundary: 0.0, h0: 1.0 })
+        Ok(RerunObserver {
+            spec,
+            rec: None,
+            h_boundary: 0.0,
+            h0: 1.0,
+            positions: Vec::new(),
+            radius_mm: 0.0,
+            stress_scale_mpa: 1.0,
+        })
     }
 
     fn rec(&self) -> &RecordingStream {
@@ -106,7 +127,7 @@ impl Observer for RerunObserver {
         self.h0 = config.h0;
         let builder = RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(preset.name.clone())
-            .with_default_blueprint(default_blueprint(config.effects.shrinkage));
+            .with_default_blueprint(default_blueprint(config.effects.shrinkage, config.effects.cracking));
         let rec = match &self.spec.save {
             Some(path) => {
                 let partial = partial_path(path);
@@ -126,6 +147,16 @@ impl Observer for RerunObserver {
         let positions: Vec<[f32; 2]> = (0..n).map(|i| [(p.x[i] * 1e3) as f32, (-p.y[i] * 1e3) as f32]).collect();
         let radius = (0.5 * p.dx * 1e3) as f32;
         let phases: Vec<u8> = sim.phases().iter().map(|&ph| ph as u8).collect();
+        self.positions = positions.clone();
+        self.radius_mm = radius;
+        // The stress colours span ± the largest phase strength (2 MPa at the defaults).
+        let m = &config.materials;
+        self.stress_scale_mpa = [m.mortar.tensile_strength_pa, m.itz.tensile_strength_pa]
+            .into_iter()
+            .flatten()
+            .fold(0.0, f64::max)
+            .max(1e5)
+            * 1e-6;
         rec.log_static("/sim/particles", &Points2D::new(positions.clone()).with_radii([radius]))?;
         rec.log_static(
             "/sim/particles",
@@ -176,6 +207,68 @@ impl Observer for RerunObserver {
             &AnyValues::default().with_component_from_data("humidity", f32_column(h.iter().copied())),
         )?;
         rec.log("/stats/mean_humidity", &Scalars::single(metrics.mean_humidity))?;
+        if let Some(m) = sim.mechanics() {
+            let s = m.stress();
+            let principal = m.max_principal_stress();
+            rec.log(
+                "/sim/particles",
+                &AnyValues::default()
+                    .with_component_from_data("stress_xx", f32_column(s.iter().map(|v| v[0] * 1e-6)))
+                    .with_component_from_data("stress_yy", f32_column(s.iter().map(|v| v[1] * 1e-6)))
+                    .with_component_from_data("stress_xy", f32_column(s.iter().map(|v| v[2] * 1e-6)))
+                    .with_component_from_data("max_principal_stress", f32_column(principal.iter().map(|v| v * 1e-6))),
+            )?;
+            let scale = self.stress_scale_mpa;
+            let colors = principal.iter().map(|&p| {
+                let c = colormap::stress_color(p * 1e-6, scale);
+                rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
+            });
+            rec.log(
+                "/sim/stress_map",
+                &Points2D::new(self.positions.iter().copied()).with_radii([self.radius_mm]).with_colors(colors),
+            )?;
+        }
+        if let Some(damage) = sim.damage() {
+            rec.log(
+                "/sim/particles",
+                &AnyValues::default()
+                    .with_component_from_data("damage", Arc::new(Float32Array::from(damage.clone())) as ArrayRef),
+            )?;
+            let failed: Vec<[f32; 2]> =
+                damage.iter().zip(&self.positions).filter(|(d, _)| **d > 0.5).map(|(_, p)| *p).collect();
+            rec.log(
+                "/sim/damage",
+                &Points2D::new(failed).with_radii([self.radius_mm]).with_colors([rerun::Color::from_rgb(200, 30, 30)]),
+            )?;
+            let positions = &self.positions;
+            if let Some(cracks) = sim.cracks_cached() {
+                let strips: Vec<[[f32; 2]; 2]> = cracks
+                    .cracks
+                    .iter()
+                    .flat_map(|c| c.segments.iter().map(|&(a, b)| [positions[a as usize], positions[b as usize]]))
+                    .collect();
+                rec.log(
+                    "/sim/cracks",
+                    &LineStrips2D::new(strips)
+                        .with_radii([0.5 * self.radius_mm])
+                        .with_colors([rerun::Color::from_rgb(255, 230, 0)]),
+                )?;
+            }
+        }
+        for (path, value) in [
+            ("/stats/failed_fraction", metrics.failed_fraction),
+            ("/stats/crack_count", metrics.crack_count.map(|c| c as f64)),
+            ("/stats/crack_length_mm", metrics.crack_length_mm),
+            ("/stats/dominant_cracks", metrics.dominant_cracks.map(|c| c as f64)),
+            ("/stats/max_principal_stress_mpa", metrics.max_principal_stress_mpa),
+            ("/stats/mechanics/equilibria", metrics.equilibria.map(|c| c as f64)),
+            ("/stats/mechanics/iterations", metrics.mechanics_iterations.map(|c| c as f64)),
+            ("/stats/mechanics/worst_residual", metrics.worst_residual),
+        ] {
+            if let Some(v) = value {
+                rec.log(path, &Scalars::single(v))?;
+            }
+        }
         Ok(())
     }
 

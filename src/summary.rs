@@ -27,6 +27,13 @@ pub struct SummaryStep {
     pub dominant_cracks: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_principal_stress_mpa: Option<f64>,
+    /// Equilibria of the step, their iterations, and the worst relative residual.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equilibria: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mechanics_iterations: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst_residual: Option<f64>,
 }
 
 impl From<&StepMetrics> for SummaryStep {
@@ -40,6 +47,9 @@ impl From<&StepMetrics> for SummaryStep {
             crack_length_mm: m.crack_length_mm,
             dominant_cracks: m.dominant_cracks,
             max_principal_stress_mpa: m.max_principal_stress_mpa,
+            equilibria: m.equilibria,
+            mechanics_iterations: m.mechanics_iterations,
+            worst_residual: m.worst_residual,
         }
     }
 }

@@ -10,7 +10,7 @@ const TAUS: [f64; 3] = [0.01, 0.05, 0.2];
 /// Relative L2 errors of (h − h_b) and relative mean-humidity errors at the three Fourier
 /// numbers, for the baseline numerics on a homogeneous disk.
 fn errors(sets: &[&str]) -> Vec<(f64, f64)> {
-    let mut all = vec!["aggregates.pa=0"];
+    let mut all = vec!["aggregates.pa=0", "effects=[\"diffusion\"]"];
     all.extend_from_slice(sets);
     let config = common::config("baseline", &all);
     let (d, r) = (config.dh_m2_per_s, config.radius_m);

@@ -20,7 +20,9 @@ struct Excursion {
 }
 
 fn whole_run(preset: &str, sets: &[&str]) -> Excursion {
-    let mut sim = Simulation::new(common::config(preset, sets)).unwrap();
+    let mut all = vec!["effects=[\"diffusion\"]"];
+    all.extend_from_slice(sets);
+    let mut sim = Simulation::new(common::config(preset, &all)).unwrap();
     let (hb, h0) = (sim.config().h_boundary, sim.config().h0);
     let mut e = Excursion { below: 0.0, above: 0.0, moisture_monotone: true, steps: 0 };
     let mut moisture = sim.metrics().total_moisture_m2;

@@ -8,7 +8,16 @@ use std::time::{Duration, Instant};
 
 use workbench::solver::Simulation;
 
-const SMALL: [&str; 6] = ["--set", "geometry.dx_mm=2", "--set", "drying.t_end_days=3", "--set", "record.every=4"];
+const SMALL: [&str; 8] = [
+    "--set",
+    "geometry.dx_mm=2",
+    "--set",
+    "drying.t_end_days=3",
+    "--set",
+    "record.every=4",
+    "--set",
+    "effects=[\"diffusion\"]",
+];
 
 fn save(preset: &str, path: &Path, extra: &[&str]) -> std::process::Output {
     common::workbench()
@@ -46,7 +55,7 @@ fn recording_verifies_and_holds_the_solver_humidity() {
     common::verify_rrd(&rrd);
 
     // The same scene in-process: the recorded columns must be its values (as f32).
-    let config = common::config("D1", &["geometry.dx_mm=2", "drying.t_end_days=3"]);
+    let config = common::config("D1", &["geometry.dx_mm=2", "drying.t_end_days=3", "effects=[\"diffusion\"]"]);
     let mut sim = Simulation::new(config).unwrap();
     let mut expected = vec![(0i64, sim.humidity().to_vec())];
     while sim.step().unwrap().is_some() {
@@ -122,6 +131,7 @@ fn ctrl_c_leaves_a_readable_recording() {
         .args(["--preset", "D4", "--quiet", "--save"])
         .arg(&rrd)
         .args(["--set", "numerics.integrator=explicit_euler", "--set", "geometry.dx_mm=1", "--set", "record.every=200"])
+        .args(["--set", "effects=[\"diffusion\"]"])
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
@@ -173,4 +183,61 @@ fn summary_has_the_specified_fields() {
     }
     assert_eq!(v["timing"]["mechanics"], 0.0);
     assert!(v["timing"]["diffusion"].as_f64().unwrap() > 0.0);
+}
+
+/// With all effects: the stress and damage columns, /sim/damage, /sim/cracks and the crack
+/// series (SPEC §14), and the damage column equals the solver's.
+#[test]
+fn cracking_recording_has_damage_cracks_and_stress() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("C4.rrd");
+    let sets = ["geometry.dx_mm=2", "drying.t_end_days=3", "record.every=4"];
+    let out = common::workbench()
+        .args(["--preset", "C4", "--quiet", "--save"])
+        .arg(&rrd)
+        .args(sets.iter().flat_map(|s| ["--set", s]))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    common::verify_rrd(&rrd);
+    let script = format!(
+        r#"
+import json
+import rerun.experimental as rrx
+from datafusion import col
+store = rrx.RrdReader({path:?}).stream().collect()
+schema = store.schema()
+t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:damage"), col("/sim/particles:stress_xx"), col("/sim/particles:max_principal_stress")).to_arrow_table()
+rows = [r for r in zip(*[t.column(i).to_pylist() for i in range(4)]) if r[1] is not None]
+print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1]}}))
+"#,
+        path = rrd.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let paths: Vec<String> = serde_json::from_value(v["paths"].clone()).unwrap();
+    for p in [
+        "/sim/damage",
+        "/sim/cracks",
+        "/stats/failed_fraction",
+        "/stats/crack_count",
+        "/stats/crack_length_mm",
+        "/stats/dominant_cracks",
+        "/stats/max_principal_stress_mpa",
+    ] {
+        assert!(paths.iter().any(|x| x == p), "missing {p} in {paths:?}");
+    }
+    let last = v["last"].as_array().unwrap();
+    let damage: Vec<f64> = serde_json::from_value(last[1].clone()).unwrap();
+    let principal: Vec<f64> = serde_json::from_value(last[3].clone()).unwrap();
+
+    let mut sim = Simulation::new(common::config("C4", &sets)).unwrap();
+    while sim.step().unwrap().is_some() {}
+    let expected = sim.damage().unwrap();
+    assert_eq!(last[0].as_i64().unwrap() as u64, sim.step_count());
+    assert_eq!(damage.len(), expected.len());
+    assert!(damage.iter().zip(&expected).all(|(a, b)| (a - *b as f64).abs() < 1e-9), "damage differs");
+    assert!(expected.iter().any(|&d| d > 0.5), "C4 should crack within 3 days");
+    let solver = sim.mechanics().unwrap().max_principal_stress();
+    let worst = principal.iter().zip(&solver).map(|(a, b)| (a - b * 1e-6).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-4, "max principal stress differs by {worst} MPa");
 }

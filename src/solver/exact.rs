@@ -102,3 +102,75 @@ mod tests {
         assert!((integral - d.mean_humidity(tau)).abs() < 1e-6, "{integral} vs {}", d.mean_humidity(tau));
     }
 }
+
+/// In-plane stresses in a homogeneous disk of radius R with a radial eigenstrain ε*(r), plane
+/// strain, traction-free surface (Timoshenko & Goodier; SPEC §10.3), with E' = E/(1 − ν):
+/// σ_r = E' [ (1/R²) ∫₀ᴿ ε* r dr − (1/r²) ∫₀ʳ ε* r dr ],
+/// σ_θ = E' [ (1/R²) ∫₀ᴿ ε* r dr + (1/r²) ∫₀ʳ ε* r dr − ε* ].
+/// The integrals are tabulated once on a fine grid (Simpson's rule per cell).
+#[derive(Clone, Debug)]
+pub struct RadialStress {
+    radius: f64,
+    e_prime: f64,
+    /// ε* at the grid nodes and the running integral ∫₀ʳ ε* r dr.
+    eigenstrain: Vec<f64>,
+    cumulative: Vec<f64>,
+}
+
+impl RadialStress {
+    pub fn new(radius: f64, youngs_modulus: f64, poisson_ratio: f64, eigenstrain: impl Fn(f64) -> f64) -> Self {
+        let n = 20_000;
+        let dr = radius / n as f64;
+        let mut cumulative = vec![0.0; n + 1];
+        let f = |r: f64| eigenstrain(r) * r;
+        for k in 0..n {
+            let (a, b) = (k as f64 * dr, (k + 1) as f64 * dr);
+            cumulative[k + 1] = cumulative[k] + dr / 6.0 * (f(a) + 4.0 * f(0.5 * (a + b)) + f(b));
+        }
+        let eigenstrain = (0..=n).map(|k| eigenstrain(k as f64 * dr)).collect();
+        RadialStress { radius, e_prime: youngs_modulus / (1.0 - poisson_ratio), eigenstrain, cumulative }
+    }
+
+    fn interpolate(table: &[f64], radius: f64, r: f64) -> f64 {
+        let n = table.len() - 1;
+        let x = (r / radius * n as f64).clamp(0.0, n as f64);
+        let k = (x.floor() as usize).min(n - 1);
+        let f = x - k as f64;
+        table[k] * (1.0 - f) + table[k + 1] * f
+    }
+
+    /// (σ_r, σ_θ) at radius r (Pa).
+    pub fn stress(&self, r: f64) -> (f64, f64) {
+        let total = self.cumulative[self.cumulative.len() - 1] / (self.radius * self.radius);
+        let eps = Self::interpolate(&self.eigenstrain, self.radius, r);
+        // (1/r²) ∫₀ʳ ε* r dr → ε*(0)/2 as r → 0.
+        let inner = if r < 1e-3 * self.radius {
+            0.5 * eps
+        } else {
+            Self::interpolate(&self.cumulative, self.radius, r) / (r * r)
+        };
+        (self.e_prime * (total - inner), self.e_prime * (total + inner - eps))
+    }
+}
+
+#[cfg(test)]
+mod stress_tests {
+    use super::*;
+
+    /// A uniform eigenstrain gives no stress; a linear-in-r² one matches the closed form.
+    #[test]
+    fn radial_stress_closed_forms() {
+        let uniform = RadialStress::new(1.0, 1.0, 0.0, |_| -1e-3);
+        for r in [0.0, 0.3, 0.9, 1.0] {
+            let (sr, st) = uniform.stress(r);
+            assert!(sr.abs() < 1e-12 && st.abs() < 1e-12);
+        }
+        // ε* = r²: ∫₀ʳ ε* r dr = r⁴/4, so σ_r = E'(1/4 − r²/4), σ_θ = E'(1/4 + r²/4 − r²).
+        let quad = RadialStress::new(1.0, 2.0, 0.5, |r| r * r);
+        for r in [0.2, 0.5, 0.8, 1.0] {
+            let (sr, st) = quad.stress(r);
+            assert!((sr - 4.0 * (0.25 - r * r / 4.0)).abs() < 1e-6, "{r}: {sr}");
+            assert!((st - 4.0 * (0.25 + r * r / 4.0 - r * r)).abs() < 1e-6, "{r}: {st}");
+        }
+    }
+}

@@ -41,11 +41,32 @@ pub fn pcg(
     tolerance: f64,
     max_iterations: usize,
 ) -> CgReport {
+    let precondition = |r: &[f64], z: &mut [f64]| {
+        z.par_chunks_mut(CHUNK).zip(r.par_chunks(CHUNK)).zip(inv_diag.par_chunks(CHUNK)).for_each(|((zc, rc), dc)| {
+            for k in 0..zc.len() {
+                zc[k] = rc[k] * dc[k];
+            }
+        });
+    };
+    pcg_with(apply, precondition, b, x, tolerance, max_iterations)
+}
+
+/// Preconditioned CG with a general symmetric positive definite preconditioner
+/// `precondition(r, z)`: z = P⁻¹ r.
+pub fn pcg_with(
+    apply: impl Fn(&[f64], &mut [f64]),
+    precondition: impl Fn(&[f64], &mut [f64]),
+    b: &[f64],
+    x: &mut [f64],
+    tolerance: f64,
+    max_iterations: usize,
+) -> CgReport {
     let n = b.len();
     let mut r = vec![0.0; n];
     apply(x, &mut r);
     r.par_iter_mut().zip(b.par_iter()).for_each(|(ri, bi)| *ri = bi - *ri);
-    let mut z: Vec<f64> = r.par_iter().zip(inv_diag.par_iter()).map(|(ri, di)| ri * di).collect();
+    let mut z = vec![0.0; n];
+    precondition(&r, &mut z);
     let mut p = z.clone();
     let mut q = vec![0.0; n];
     let mut rz = dot(&r, &z);
@@ -61,18 +82,16 @@ pub fn pcg(
         let alpha = rz / pq;
         x.par_chunks_mut(CHUNK)
             .zip(r.par_chunks_mut(CHUNK))
-            .zip(z.par_chunks_mut(CHUNK))
             .zip(p.par_chunks(CHUNK).zip(q.par_chunks(CHUNK)))
-            .zip(inv_diag.par_chunks(CHUNK))
-            .for_each(|((((xc, rc), zc), (pc, qc)), dc)| {
+            .for_each(|((xc, rc), (pc, qc))| {
                 for k in 0..xc.len() {
                     xc[k] += alpha * pc[k];
                     rc[k] -= alpha * qc[k];
-                    zc[k] = rc[k] * dc[k];
                 }
             });
         iterations += 1;
         residual = dot(&r, &r).sqrt();
+        precondition(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;
         rz = rz_new;

@@ -4,21 +4,27 @@
 //! diffusion, …) behind one [`Simulation`] type. The core knows nothing of presets, recordings,
 //! viewers, file watching or the command line: those layers read from it, never the reverse.
 
+pub mod cracks;
 pub mod diffusion;
 pub mod exact;
+pub mod failure;
 pub mod geometry;
 pub mod kernel;
 pub mod linalg;
 pub mod materials;
+pub mod mechanics;
 pub mod meso;
 pub mod neighbours;
 
 use std::time::{Duration, Instant};
 
+use cracks::CrackAnalysis;
 use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport};
+use failure::FailureOptions;
 use geometry::ParticleSet;
 use kernel::{Kernel, KernelKind};
 use materials::Materials;
+use mechanics::{Mechanics, MechanicsOptions, SolveReport};
 use meso::{MesoConfig, MesoError, MesoStructure, Phase};
 use neighbours::NeighbourList;
 
@@ -89,6 +95,10 @@ pub struct SimulationConfig {
     pub alpha: f64,
     pub diffusion: DiffusionOptions,
     pub time: TimeStepping,
+    pub mechanics: MechanicsOptions,
+    pub failure: FailureOptions,
+    /// Cracks at least this long are dominant (m; SPEC §7, assumed 10 mm).
+    pub dominant_crack_length_m: f64,
 }
 
 /// Setup failures.
@@ -146,16 +156,26 @@ pub struct StepMetrics {
     pub crack_length_mm: Option<f64>,
     pub dominant_cracks: Option<usize>,
     pub max_principal_stress_mpa: Option<f64>,
+    /// Equilibria solved in the step that led here, their iterations in total, and the worst
+    /// relative residual among them (with `shrinkage`).
+    pub equilibria: Option<usize>,
+    pub mechanics_iterations: Option<usize>,
+    pub worst_residual: Option<f64>,
 }
 
 /// What one step did.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct StepReport {
     /// Index of the step just taken (1 for the first).
     pub step: u64,
     /// Simulated time after the step (s).
     pub time_s: f64,
     pub diffusion: Option<DiffusionStepReport>,
+    /// Every equilibrium solved in this step: after the humidity change, then after each
+    /// round of failures.
+    pub equilibria: Vec<SolveReport>,
+    /// Particles that failed in this step.
+    pub newly_failed: usize,
 }
 
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
@@ -169,6 +189,15 @@ pub struct Simulation {
     /// Relative humidity of every particle, boundary ones included.
     humidity: Vec<f64>,
     diffusion: Option<Diffusion>,
+    mechanics: Option<Mechanics>,
+    /// Tensile strength of each real particle (`None`: never fails).
+    strength_pa: Vec<Option<f64>>,
+    /// Neighbours within 1.5·dx, for the crack analysis.
+    adjacency: Option<NeighbourList>,
+    /// The crack analysis of the current step, computed on demand.
+    crack_cache: Option<(u64, CrackAnalysis)>,
+    /// The equilibria of the last step.
+    last_equilibria: Vec<SolveReport>,
     time_s: f64,
     step: u64,
     nominal_dt: f64,
@@ -225,6 +254,19 @@ impl Simulation {
             _ => config.time.dt_initial_s,
         };
 
+        let mechanics = config.effects.shrinkage.then(|| {
+            Mechanics::new(&particles, &neighbours, &kernel, &phases, &config.materials, config.alpha, config.mechanics)
+        });
+        let strength_pa =
+            phases[..particles.n_real].iter().map(|&p| config.materials.of(p).tensile_strength_pa).collect();
+        let adjacency = config.effects.cracking.then(|| {
+            NeighbourList::build(
+                &particles.x[..particles.n_real],
+                &particles.y[..particles.n_real],
+                1.5 * config.dx_m * (1.0 + 1e-9),
+            )
+        });
+
         let mut sim = Simulation {
             config,
             particles,
@@ -234,6 +276,11 @@ impl Simulation {
             phases,
             humidity,
             diffusion,
+            mechanics,
+            strength_pa,
+            adjacency,
+            crack_cache: None,
+            last_equilibria: Vec::new(),
             time_s: 0.0,
             step: 0,
             nominal_dt,
@@ -301,8 +348,54 @@ impl Simulation {
         self.diffusion.as_mut().map(|d| d.explicit_bound())
     }
 
+    /// The mechanics, when the scene has `shrinkage`.
+    pub fn mechanics(&self) -> Option<&Mechanics> {
+        self.mechanics.as_ref()
+    }
+
+    /// Failure flag of each real particle (1 failed), when the scene has `cracking`.
+    pub fn damage(&self) -> Option<Vec<f32>> {
+        if !self.config.effects.cracking {
+            return None;
+        }
+        self.mechanics.as_ref().map(|m| m.intact().iter().map(|&ok| if ok { 0.0 } else { 1.0 }).collect())
+    }
+
+    /// The cracks of the current state (SPEC §7), when the scene has `cracking`; computed once
+    /// per step.
+    pub fn cracks(&mut self) -> Option<&CrackAnalysis> {
+        let (Some(m), Some(adjacency)) = (self.mechanics.as_ref(), self.adjacency.as_ref()) else { return None };
+        if self.crack_cache.as_ref().map(|c| c.0) != Some(self.step) {
+            let t0 = Instant::now();
+            let failed: Vec<bool> = m.intact().iter().map(|&ok| !ok).collect();
+            let analysis = cracks::analyse(
+                &self.particles,
+                adjacency,
+                self.phases(),
+                &failed,
+                2.0 * self.config.dx_m,
+                self.config.dominant_crack_length_m,
+            );
+            self.timings.cracks += t0.elapsed();
+            self.counts.crack_analyses += 1;
+            self.crack_cache = Some((self.step, analysis));
+        }
+        self.crack_cache.as_ref().map(|c| &c.1)
+    }
+
+    /// The crack analysis of the current step if [`Self::cracks`] has computed it.
+    pub fn cracks_cached(&self) -> Option<&CrackAnalysis> {
+        self.crack_cache.as_ref().filter(|c| c.0 == self.step).map(|c| &c.1)
+    }
+
     /// The metrics of the current state.
-    pub fn metrics(&self) -> StepMetrics {
+    pub fn metrics(&mut self) -> StepMetrics {
+        let max_principal_stress_mpa = self
+            .mechanics
+            .as_ref()
+            .map(|m| m.max_principal_stress().into_iter().fold(f64::NEG_INFINITY, f64::max) * 1e-6);
+        let n_real = self.particles.n_real as f64;
+        let crack = self.cracks().map(|c| (c.failed as f64 / n_real, c.count, c.total_length_m * 1e3, c.dominant));
         let h = self.humidity();
         let (lo, hi) = h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         let sum: f64 = h.iter().sum();
@@ -313,11 +406,20 @@ impl Simulation {
             total_moisture_m2: sum * self.particles.volume(),
             min_humidity: lo,
             max_humidity: hi,
-            failed_fraction: None,
-            crack_count: None,
-            crack_length_mm: None,
-            dominant_cracks: None,
-            max_principal_stress_mpa: None,
+            failed_fraction: crack.map(|c| c.0),
+            crack_count: crack.map(|c| c.1),
+            crack_length_mm: crack.map(|c| c.2),
+            dominant_cracks: crack.map(|c| c.3),
+            max_principal_stress_mpa,
+            equilibria: self.mechanics.as_ref().map(|_| self.last_equilibria.len()),
+            mechanics_iterations: self
+                .mechanics
+                .as_ref()
+                .map(|_| self.last_equilibria.iter().map(|e| e.iterations).sum()),
+            worst_residual: self
+                .mechanics
+                .as_ref()
+                .map(|_| self.last_equilibria.iter().map(|e| e.relative_residual).fold(0.0, f64::max)),
         }
     }
 
@@ -378,9 +480,90 @@ impl Simulation {
         self.time_s =
             if (target - self.time_s - dt).abs() <= 1e-9 * target.max(1.0) { target } else { self.time_s + dt };
         self.step += 1;
+        let (equilibria, newly_failed) = self.step_mechanics();
         if self.config.time.fixed_dt_s.is_none() && self.config.diffusion.integrator.is_implicit() {
             self.nominal_dt = (self.nominal_dt * self.config.time.dt_growth).min(self.config.time.dt_max_s);
         }
-        Ok(StepReport { step: self.step, time_s: self.time_s, diffusion: diffusion_report })
+        Ok(StepReport { step: self.step, time_s: self.time_s, diffusion: diffusion_report, equilibria, newly_failed })
+    }
+
+    /// Quasi-static mechanics after a humidity change (SPEC §6): re-solve if the shrinkage
+    /// strain moved by more than its tolerance, then, with `cracking`, fail over-stressed
+    /// particles and re-solve until none fails (or the round budget is spent, a warning).
+    fn step_mechanics(&mut self) -> (Vec<SolveReport>, usize) {
+        let Some(m) = self.mechanics.as_mut() else { return (Vec::new(), 0) };
+        let mut reports = Vec::new();
+        let t0 = Instant::now();
+        let change = m.set_humidity(&self.humidity[..self.particles.n_real], self.config.h0);
+        let mut warnings = Vec::new();
+        let step = self.step;
+        let record = |r: SolveReport, what: &str, warnings: &mut Vec<String>, counts: &mut StageCounts| {
+            counts.mechanics_solves += 1;
+            counts.mechanics_iterations += r.iterations as u64;
+            if !r.converged {
+                warnings.push(format!(
+                    "step {step}: equilibrium {what} not reached after {} iterations (relative residual {:.2e})",
+                    r.iterations, r.relative_residual
+                ));
+            }
+        };
+        if m.needs_solve(change) {
+            let r = m.solve();
+            record(r, "after the humidity change", &mut warnings, &mut self.counts);
+            reports.push(r);
+        }
+        self.timings.mechanics += t0.elapsed();
+        let mut newly_failed = 0;
+        if self.config.effects.cracking {
+            let mut rounds = 0;
+            let cap = self.config.mechanics.round_iterations;
+            // Whether the stresses come from a full solve (then an empty round ends the step).
+            let mut exact = true;
+            loop {
+                let t1 = Instant::now();
+                self.counts.failure_checks += 1;
+                let failing = failure::select(m.stress(), m.intact(), &self.strength_pa, &self.config.failure);
+                self.timings.failure += t1.elapsed();
+                if failing.is_empty() {
+                    if exact {
+                        break;
+                    }
+                    // The capped solves found nothing more: confirm with a full solve.
+                    let t2 = Instant::now();
+                    let r = m.solve();
+                    self.timings.mechanics += t2.elapsed();
+                    record(r, "after failures", &mut warnings, &mut self.counts);
+                    reports.push(r);
+                    exact = true;
+                    continue;
+                }
+                if rounds == self.config.failure.max_rounds {
+                    warnings.push(format!(
+                        "step {step}: {} rounds of failure did not settle ({} particles still over-stressed); continuing",
+                        rounds,
+                        failing.len()
+                    ));
+                    break;
+                }
+                rounds += 1;
+                newly_failed += failing.len();
+                let t2 = Instant::now();
+                m.fail(&failing);
+                let r = if cap > 0 { m.solve_capped(cap) } else { m.solve() };
+                self.timings.mechanics += t2.elapsed();
+                exact = cap == 0 || r.converged;
+                if cap == 0 {
+                    record(r, "after failures", &mut warnings, &mut self.counts);
+                } else {
+                    // An inexact round is expected to stop short; only count its work.
+                    self.counts.mechanics_solves += 1;
+                    self.counts.mechanics_iterations += r.iterations as u64;
+                }
+                reports.push(r);
+            }
+        }
+        self.warnings.extend(warnings);
+        self.last_equilibria = reports.clone();
+        (reports, newly_failed)
     }
 }

@@ -1,0 +1,67 @@
+//! Speed of the mechanics (issue 3): µs per particle per iteration of each quasi-static solver
+//! at 31,417 particles (D1's meso-structure), on 1 and 2 threads. `cargo bench --bench mechanics`.
+//!
+//! Each sample is a solve capped at a fixed number of iterations, so the time per iteration
+//! (operator, preconditioner and vector updates) is the sample time over the cap.
+
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use workbench::preset::{parse_set, Preset};
+use workbench::solver::mechanics::{Mechanics, MechanicsSolverKind};
+use workbench::solver::Simulation;
+
+const ITERATIONS: usize = 100;
+
+fn iteration(c: &mut Criterion) {
+    let sets = ["effects=[\"diffusion\"]"];
+    let overrides: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
+    let config =
+        Preset::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/D1.toml"), &overrides).unwrap().to_config();
+    let sim = Simulation::new(config.clone()).unwrap();
+    let n = sim.particles().n_real;
+    // A drying profile: the outer 5 mm at the boundary humidity.
+    let humidity: Vec<f64> =
+        (0..n).map(|i| if sim.particles().radius_of(i) > 0.045 { config.h_boundary } else { config.h0 }).collect();
+    let mut group = c.benchmark_group("mechanics_iteration");
+    group.measurement_time(Duration::from_secs(10)).sample_size(10);
+    group.throughput(Throughput::Elements((n * ITERATIONS) as u64));
+    for (solver, coarse) in [
+        (MechanicsSolverKind::TotalLagrangianCg, 32),
+        (MechanicsSolverKind::TotalLagrangianCg, 0),
+        (MechanicsSolverKind::DynamicRelaxation, 0),
+    ] {
+        let mut options = config.mechanics;
+        options.solver = solver;
+        options.coarse_blocks = coarse;
+        options.tolerance = 1e-30;
+        options.max_iterations = ITERATIONS;
+        let mut m = Mechanics::new(
+            sim.particles(),
+            sim.neighbours(),
+            sim.kernel(),
+            sim.phases(),
+            &config.materials,
+            config.alpha,
+            options,
+        );
+        m.set_humidity(&humidity, config.h0);
+        m.solve(); // builds the preconditioner outside the timing
+        let name = match (solver, coarse) {
+            (MechanicsSolverKind::TotalLagrangianCg, 0) => "total_lagrangian_cg_jacobi",
+            (MechanicsSolverKind::TotalLagrangianCg, _) => "total_lagrangian_cg_two_level",
+            _ => "dynamic_relaxation",
+        };
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            group.bench_with_input(BenchmarkId::new(name, format!("{threads}_threads")), &threads, |b, _| {
+                pool.install(|| b.iter(|| m.solve()))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, iteration);
+criterion_main!(benches);

@@ -1,0 +1,190 @@
+//! Cracks from failed particles (SPEC §7): connected sets of failed particles (neighbours
+//! within 1.5·dx), each measured by the minimum spanning tree of its particle centres, whose
+//! edges are the crack segments the viewer draws.
+
+use super::geometry::ParticleSet;
+use super::meso::Phase;
+use super::neighbours::NeighbourList;
+
+/// One crack.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Crack {
+    /// Its failed particles.
+    pub particles: Vec<u32>,
+    /// Minimum-spanning-tree edges (particle index pairs).
+    pub segments: Vec<(u32, u32)>,
+    /// Total MST length (m).
+    pub length_m: f64,
+    /// Contains a particle of the outermost layer (within one spacing of r = R).
+    pub reaches_surface: bool,
+    /// Contains an ITZ particle or borders one.
+    pub touches_itz: bool,
+}
+
+/// Crack metrics of one state (SPEC §7).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CrackAnalysis {
+    /// All connected sets, longest first (including those shorter than the counting length).
+    pub cracks: Vec<Crack>,
+    /// Cracks at least `min_length_m` long.
+    pub count: usize,
+    /// Total length of the counted cracks (m).
+    pub total_length_m: f64,
+    /// Length of the longest crack (m).
+    pub longest_m: f64,
+    /// Cracks at least `dominant_length_m` long.
+    pub dominant: usize,
+    /// Failed particles by phase (`Phase::ALL` order) and in total.
+    pub failed_by_phase: [usize; 3],
+    pub failed: usize,
+}
+
+struct DisjointSet {
+    parent: Vec<u32>,
+    rank: Vec<u8>,
+}
+
+impl DisjointSet {
+    fn new(n: usize) -> Self {
+        DisjointSet { parent: (0..n as u32).collect(), rank: vec![0; n] }
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[x as usize];
+            self.parent[x as usize] = self.parent[p as usize];
+            x = p;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) -> bool {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return false;
+        }
+        let (hi, lo) = if self.rank[ra as usize] >= self.rank[rb as usize] { (ra, rb) } else { (rb, ra) };
+        self.parent[lo as usize] = hi;
+        if self.rank[hi as usize] == self.rank[lo as usize] {
+            self.rank[hi as usize] += 1;
+        }
+        true
+    }
+}
+
+/// Finds the cracks among the failed real particles. `adjacency` lists neighbours within
+/// 1.5·dx; a crack counts when its length is at least `min_length_m`, and is dominant from
+/// `dominant_length_m`.
+pub fn analyse(
+    particles: &ParticleSet,
+    adjacency: &NeighbourList,
+    phases: &[Phase],
+    failed: &[bool],
+    min_length_m: f64,
+    dominant_length_m: f64,
+) -> CrackAnalysis {
+    let n = failed.len();
+    let mut analysis = CrackAnalysis::default();
+    let failed_list: Vec<u32> = (0..n as u32).filter(|&i| failed[i as usize]).collect();
+    for &i in &failed_list {
+        analysis.failed_by_phase[phases[i as usize].index()] += 1;
+    }
+    analysis.failed = failed_list.len();
+    if failed_list.is_empty() {
+        return analysis;
+    }
+    // Kruskal over failed–failed edges: the MST forest is the union of each component's
+    // MST, and since each component is connected within 1.5·dx its Euclidean MST uses only
+    // such edges.
+    let dist = |a: u32, b: u32| {
+        let (a, b) = (a as usize, b as usize);
+        ((particles.x[a] - particles.x[b]).powi(2) + (particles.y[a] - particles.y[b]).powi(2)).sqrt()
+    };
+    let mut edges: Vec<(f64, u32, u32)> = Vec::new();
+    for &i in &failed_list {
+        for &j in adjacency.of(i as usize) {
+            if j > i && (j as usize) < n && failed[j as usize] {
+                edges.push((dist(i, j), i, j));
+            }
+        }
+    }
+    edges.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut sets = DisjointSet::new(n);
+    let mut tree: Vec<(f64, u32, u32)> = Vec::new();
+    for (d, a, b) in edges {
+        if sets.union(a, b) {
+            tree.push((d, a, b));
+        }
+    }
+    let mut index_of_root = std::collections::HashMap::new();
+    let surface = particles.radius - particles.dx;
+    for &i in &failed_list {
+        let root = sets.find(i);
+        let k = *index_of_root.entry(root).or_insert_with(|| {
+            analysis.cracks.push(Crack {
+                particles: Vec::new(),
+                segments: Vec::new(),
+                length_m: 0.0,
+                reaches_surface: false,
+                touches_itz: false,
+            });
+            analysis.cracks.len() - 1
+        });
+        let crack = &mut analysis.cracks[k];
+        crack.particles.push(i);
+        crack.reaches_surface |= particles.radius_of(i as usize) > surface;
+        crack.touches_itz |= phases[i as usize] == Phase::Itz
+            || adjacency.of(i as usize).iter().any(|&j| (j as usize) < n && phases[j as usize] == Phase::Itz);
+    }
+    for (d, a, b) in tree {
+        let k = index_of_root[&sets.find(a)];
+        analysis.cracks[k].segments.push((a, b));
+        analysis.cracks[k].length_m += d;
+    }
+    analysis.cracks.sort_by(|a, b| b.length_m.total_cmp(&a.length_m).then(a.particles[0].cmp(&b.particles[0])));
+    for c in &analysis.cracks {
+        if c.length_m >= min_length_m * (1.0 - 1e-9) {
+            analysis.count += 1;
+            analysis.total_length_m += c.length_m;
+        }
+        if c.length_m >= dominant_length_m * (1.0 - 1e-9) {
+            analysis.dominant += 1;
+        }
+    }
+    analysis.longest_m = analysis.cracks.first().map_or(0.0, |c| c.length_m);
+    analysis
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::meso::{assign_phases, MesoStructure};
+
+    #[test]
+    fn a_line_and_a_pair_of_failed_particles() {
+        let dx = 1e-3;
+        let p = ParticleSet::lattice_disk(20e-3, dx, 0.0);
+        let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * dx);
+        let none = MesoStructure { aggregates: vec![], area_fraction: 0.0, attempts: 0 };
+        let phases = assign_phases(&p, &none, dx);
+        let mut failed = vec![false; p.n_real];
+        let at =
+            |x: f64, y: f64| (0..p.n_real).find(|&i| (p.x[i] - x).abs() < 1e-9 && (p.y[i] - y).abs() < 1e-9).unwrap();
+        // A radial line of 11 particles from the surface inwards: 10 mm long.
+        for k in 0..11 {
+            failed[at(20e-3 - k as f64 * dx, 0.0)] = true;
+        }
+        // A diagonal pair somewhere else: √2 mm, below the 2·dx counting length.
+        failed[at(-5e-3, -5e-3)] = true;
+        failed[at(-4e-3, -4e-3)] = true;
+        let a = analyse(&p, &adjacency, &phases, &failed, 2.0 * dx, 10e-3);
+        assert_eq!(a.cracks.len(), 2);
+        assert_eq!(a.count, 1);
+        assert_eq!(a.dominant, 1);
+        assert!((a.longest_m - 10e-3).abs() < 1e-12);
+        assert!((a.total_length_m - 10e-3).abs() < 1e-12);
+        assert!(a.cracks[0].reaches_surface && !a.cracks[1].reaches_surface);
+        assert_eq!(a.cracks[0].segments.len(), 10);
+        assert!((a.cracks[1].length_m - 2f64.sqrt() * dx).abs() < 1e-12);
+        assert_eq!(a.failed, 13);
+        assert_eq!(a.failed_by_phase, [13, 0, 0]);
+    }
+}

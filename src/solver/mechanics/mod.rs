@@ -1,0 +1,452 @@
+//! Quasi-static SPH solid mechanics under drying shrinkage (seed §2.2, §3.2 eqs. 15–17;
+//! SPEC §5–6).
+//!
+//! Plane strain, small strain, reference configuration fixed: drying takes days and elastic
+//! waves cross the disk in ~20 µs, so the mechanics is brought to equilibrium after each
+//! humidity change instead of being stepped through real time.
+//!
+//! Stress of an intact particle: σ = λ tr(ε) I + 2μ ε + σ_s I with the shrinkage stress
+//! σ_s = 3 K α (h0 − h) (seed eq. 16, positive = tension; aggregates have α = 0). A failed
+//! particle carries nothing, and every pair with a failed end stops interacting (η_ij = η_i η_j,
+//! seed eqs. 18–19), so a line of failed particles is a traction-free crack.
+//!
+//! Two solvers:
+//! - [`MechanicsSolverKind::TotalLagrangianCg`] (default, [`total_lagrangian`]): corrected-
+//!   gradient SPH whose forces derive from an energy, solved by block-Jacobi CG.
+//! - [`MechanicsSolverKind::DynamicRelaxation`] ([`dynamic_relaxation`]): the seed's
+//!   formulation, driven to rest by damped dynamic relaxation.
+//!
+//! Both add the same hourglass penalty against zero-energy modes (SPEC §6) and remove the
+//! free body's rigid motion after each solve.
+
+mod coarse;
+mod dynamic_relaxation;
+mod total_lagrangian;
+
+use rayon::prelude::*;
+
+use super::geometry::ParticleSet;
+use super::kernel::Kernel;
+use super::linalg;
+use super::materials::Materials as PhaseMaterials;
+use super::meso::Phase;
+use super::neighbours::NeighbourList;
+use coarse::Coarse;
+use dynamic_relaxation::DrState;
+use total_lagrangian::TotalLagrangian;
+
+/// Which quasi-static solver (SPEC §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MechanicsSolverKind {
+    TotalLagrangianCg,
+    DynamicRelaxation,
+}
+
+impl MechanicsSolverKind {
+    pub const ALL: [Self; 2] = [Self::TotalLagrangianCg, Self::DynamicRelaxation];
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TotalLagrangianCg => "total_lagrangian_cg",
+            Self::DynamicRelaxation => "dynamic_relaxation",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.name() == s)
+    }
+}
+
+/// Numerical options of the mechanics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MechanicsOptions {
+    pub solver: MechanicsSolverKind,
+    /// Equilibrium is reached when ‖f_s − K u‖₂ ≤ tolerance · ‖f_s‖₂ (relative residual force).
+    pub tolerance: f64,
+    /// Iteration budget of one equilibrium solve.
+    pub max_iterations: usize,
+    /// Hourglass penalty γ (dimensionless, times E/r²).
+    pub hourglass: f64,
+    /// Blocks across the diameter of the coarse space of the CG preconditioner (0: block-Jacobi
+    /// only).
+    pub coarse_blocks: usize,
+    /// Re-solve after a humidity step only when some particle's shrinkage strain α(h0 − h)
+    /// moved by more than this since the last solve.
+    pub strain_tolerance: f64,
+    /// Iteration cap of the re-solves between failure rounds (0: solve each to the tolerance).
+    /// When a capped round finds no new failure, a full solve confirms it before time moves on.
+    pub round_iterations: usize,
+    /// Artificial viscosity α_Π, β_Π (Monaghan) of the seed's formulation.
+    pub viscosity_alpha: f64,
+    pub viscosity_beta: f64,
+    /// Artificial stress ε (Gray, Monaghan & Swift 2001) and exponent n of the seed's formulation.
+    pub artificial_stress: f64,
+    pub artificial_stress_exponent: i32,
+}
+
+/// The outcome of one equilibrium solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveReport {
+    pub iterations: usize,
+    /// Final relative residual force ‖f_s − K u‖ / ‖f_s‖.
+    pub relative_residual: f64,
+    /// Kinetic energy at the end (dynamic relaxation only; 0 for CG), J per m of thickness.
+    pub kinetic_energy: f64,
+    pub converged: bool,
+}
+
+/// Lamé constants and bulk modulus of one particle (plane strain uses the 3D constants).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Elastic {
+    lambda: f64,
+    mu: f64,
+    bulk: f64,
+}
+
+impl Elastic {
+    fn new(e: f64, nu: f64) -> Self {
+        let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let mu = e / (2.0 * (1.0 + nu));
+        Elastic { lambda, mu, bulk: lambda + 2.0 * mu / 3.0 }
+    }
+}
+
+/// The fixed geometry of the real particles: neighbour pairs and per-pair kernel data.
+struct Topology {
+    n: usize,
+    volume: f64,
+    dx: f64,
+    offsets: Vec<usize>,
+    nbrs: Vec<u32>,
+    /// V_j ∇_i W_ij, uncorrected.
+    grad_raw: Vec<[f64; 2]>,
+    /// x_j − x_i.
+    sep: Vec<[f64; 2]>,
+    /// W_ij.
+    w: Vec<f64>,
+    /// Reference positions.
+    pos: Vec<[f64; 2]>,
+    elastic: Vec<Elastic>,
+    youngs: Vec<f64>,
+}
+
+impl Topology {
+    fn neighbours(&self, i: usize) -> &[u32] {
+        &self.nbrs[self.offsets[i]..self.offsets[i + 1]]
+    }
+}
+
+/// Per-particle material state the operators read.
+struct Materials {
+    elastic: Vec<Elastic>,
+    /// σ_s = 3Kα(h0 − h) (Pa).
+    shrinkage_stress: Vec<f64>,
+}
+
+/// The mechanical state and operators of the real particles.
+pub struct Mechanics {
+    options: MechanicsOptions,
+    topo: Topology,
+    mat: Materials,
+    /// α of each particle (scheme α × phase ratio).
+    alpha: Vec<f64>,
+    density: Vec<f64>,
+    /// η: intact (true) or failed.
+    intact: Vec<bool>,
+    tl: TotalLagrangian,
+    /// Displacement (m).
+    u: Vec<[f64; 2]>,
+    /// The α(h0 − h) at the last solve, for the re-solve test.
+    solved_strain: Vec<f64>,
+    /// Stress [xx, yy, xy] (Pa) of the last solve.
+    stress: Vec<[f64; 3]>,
+    dr: Option<DrState>,
+    kernel: Kernel,
+    /// Two-level preconditioner of the CG solver, whether K changed since it was built, the
+    /// solves since, and the iterations of the first solve after it was built.
+    coarse: Option<Coarse>,
+    coarse_stale: bool,
+    solves_since_coarse: usize,
+    coarse_baseline_iterations: usize,
+    last_iterations: usize,
+}
+
+impl Mechanics {
+    /// Builds the operators for the real particles of `particles`.
+    pub fn new(
+        particles: &ParticleSet,
+        neighbours: &NeighbourList,
+        kernel: &Kernel,
+        phases: &[Phase],
+        materials: &PhaseMaterials,
+        alpha: f64,
+        options: MechanicsOptions,
+    ) -> Self {
+        let n = particles.n_real;
+        let volume = particles.volume();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0);
+        let mut nbrs = Vec::new();
+        for i in 0..n {
+            nbrs.extend(neighbours.of(i).iter().copied().filter(|&j| (j as usize) < n));
+            offsets.push(nbrs.len());
+        }
+        let pair_data: Vec<([f64; 2], [f64; 2], f64)> = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let (offsets, nbrs) = (&offsets, &nbrs);
+                (offsets[i]..offsets[i + 1]).map(move |p| {
+                    let j = nbrs[p] as usize;
+                    let (rx, ry) = (particles.x[i] - particles.x[j], particles.y[i] - particles.y[j]);
+                    let (gx, gy) = kernel.gradient(rx, ry);
+                    ([volume * gx, volume * gy], [-rx, -ry], kernel.value((rx * rx + ry * ry).sqrt()))
+                })
+            })
+            .collect();
+        let elastic: Vec<Elastic> = phases[..n]
+            .iter()
+            .map(|&p| {
+                let m = materials.of(p);
+                Elastic::new(m.youngs_modulus_pa, m.poisson_ratio)
+            })
+            .collect();
+        let topo = Topology {
+            n,
+            volume,
+            dx: particles.dx,
+            offsets,
+            nbrs,
+            grad_raw: pair_data.iter().map(|d| d.0).collect(),
+            sep: pair_data.iter().map(|d| d.1).collect(),
+            w: pair_data.iter().map(|d| d.2).collect(),
+            pos: (0..n).map(|i| [particles.x[i], particles.y[i]]).collect(),
+            elastic: elastic.clone(),
+            youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
+        };
+        let tl = TotalLagrangian::new(&topo, options.hourglass);
+        Mechanics {
+            options,
+            mat: Materials { elastic, shrinkage_stress: vec![0.0; n] },
+            alpha: phases[..n].iter().map(|&p| alpha * materials.of(p).shrinkage_ratio).collect(),
+            density: phases[..n].iter().map(|&p| materials.of(p).density_kg_m3).collect(),
+            intact: vec![true; n],
+            tl,
+            u: vec![[0.0; 2]; n],
+            solved_strain: vec![0.0; n],
+            stress: vec![[0.0; 3]; n],
+            dr: None,
+            kernel: *kernel,
+            coarse: None,
+            coarse_stale: true,
+            solves_since_coarse: 0,
+            coarse_baseline_iterations: 0,
+            last_iterations: 0,
+            topo,
+        }
+    }
+
+    pub fn options(&self) -> MechanicsOptions {
+        self.options
+    }
+
+    /// Number of (real) particles.
+    pub fn len(&self) -> usize {
+        self.topo.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.topo.n == 0
+    }
+
+    /// Displacements (m).
+    pub fn displacement(&self) -> &[[f64; 2]] {
+        &self.u
+    }
+
+    /// Stress [σxx, σyy, σxy] (Pa) at the last solve.
+    pub fn stress(&self) -> &[[f64; 3]] {
+        &self.stress
+    }
+
+    /// η per particle.
+    pub fn intact(&self) -> &[bool] {
+        &self.intact
+    }
+
+    /// Intact particles that crack growth has cut off so that no gradient can be formed at
+    /// them (a sliver or fragment of a few particles): they carry no stress.
+    pub fn detached(&self) -> Vec<bool> {
+        (0..self.topo.n).map(|i| self.intact[i] && !self.tl.active[i]).collect()
+    }
+
+    /// Maximum in-plane principal stress (Pa) of each particle.
+    pub fn max_principal_stress(&self) -> Vec<f64> {
+        self.stress.par_iter().map(|s| max_principal(*s)).collect()
+    }
+
+    /// Sets σ_s = 3Kα(h0 − h) from the humidity of the real particles. Returns the largest
+    /// change of α(h0 − h) since the last solve.
+    pub fn set_humidity(&mut self, humidity: &[f64], h0: f64) -> f64 {
+        let mut largest = 0.0f64;
+        for i in 0..self.topo.n {
+            let strain = self.alpha[i] * (h0 - humidity[i]);
+            self.mat.shrinkage_stress[i] = 3.0 * self.mat.elastic[i].bulk * strain;
+            largest = largest.max((strain - self.solved_strain[i]).abs());
+        }
+        largest
+    }
+
+    /// Whether the shrinkage moved enough since the last solve to need a new one.
+    pub fn needs_solve(&self, largest_strain_change: f64) -> bool {
+        largest_strain_change > self.options.strain_tolerance
+    }
+
+    /// Fails the given particles (η = 0): they and every pair touching them stop carrying
+    /// load. Irreversible.
+    pub fn fail(&mut self, particles: &[usize]) {
+        for &i in particles {
+            self.intact[i] = false;
+        }
+        self.tl.rebuild(&self.topo, &self.intact, Some(particles));
+        self.coarse_stale = true;
+        if let Some(dr) = self.dr.as_mut() {
+            dr.on_failure(particles, &self.density);
+        }
+    }
+
+    /// Brings the mechanics to equilibrium with the current shrinkage stress, warm-started from
+    /// the last displacement, and updates the stresses.
+    pub fn solve(&mut self) -> SolveReport {
+        self.solve_capped(self.options.max_iterations)
+    }
+
+    /// As [`Self::solve`] with at most `max_iterations` iterations (the inexact solves of the
+    /// failure rounds).
+    pub fn solve_capped(&mut self, max_iterations: usize) -> SolveReport {
+        let saved = self.options.max_iterations;
+        self.options.max_iterations = max_iterations.min(saved);
+        let report = match self.options.solver {
+            MechanicsSolverKind::TotalLagrangianCg => self.solve_cg(),
+            MechanicsSolverKind::DynamicRelaxation => dynamic_relaxation::solve(self),
+        };
+        self.options.max_iterations = saved;
+        for i in 0..self.topo.n {
+            self.solved_strain[i] = self.mat.shrinkage_stress[i] / (3.0 * self.mat.elastic[i].bulk);
+        }
+        report
+    }
+
+    fn solve_cg(&mut self) -> SolveReport {
+        // After failures the coarse matrix is stale but still a valid (SPD) preconditioner, and
+        // measured nearly as good: rebuild it only when it has visibly lost its grip (twice the
+        // iterations of its first solve) or after fifty solves.
+        let lost_grip = self.last_iterations > 2 * self.coarse_baseline_iterations.max(10);
+        let refresh = self.coarse.is_none() || (self.coarse_stale && (lost_grip || self.solves_since_coarse >= 50));
+        if self.options.coarse_blocks > 0 && refresh {
+            let across = 2.0 * self.topo.pos.iter().map(|p| p[0].abs()).fold(0.0, f64::max) / self.topo.dx;
+            let side = (across / self.options.coarse_blocks as f64).ceil() as usize;
+            let mut c = self.coarse.take().unwrap_or_else(|| Coarse::new(&self.topo, side));
+            c.assemble(&self.topo, &self.mat, &self.tl);
+            self.coarse = Some(c);
+            self.coarse_stale = false;
+            self.solves_since_coarse = 0;
+        }
+        let fresh = self.solves_since_coarse == 0;
+        self.solves_since_coarse += 1;
+        let coarse = self.coarse.as_ref();
+        let (topo, mat, tl) = (&self.topo, &self.mat, &self.tl);
+        let n = topo.n;
+        let zero = vec![[0.0; 2]; n];
+        let mut load = vec![[0.0; 2]; n];
+        tl.apply(topo, mat, &zero, true, true, &mut load);
+        let b: Vec<f64> = load.iter().flat_map(|v| [-v[0], -v[1]]).collect();
+        let b_norm = linalg::dot(&b, &b).sqrt();
+        let mut x: Vec<f64> =
+            if b_norm == 0.0 { vec![0.0; 2 * n] } else { self.u.iter().flat_map(|v| [v[0], v[1]]).collect() };
+        let report = if b_norm == 0.0 {
+            linalg::CgReport { iterations: 0, residual: 0.0, converged: true }
+        } else {
+            // Block-Jacobi: the inverse of each 2×2 diagonal block.
+            let inv: Vec<[f64; 3]> = tl
+                .diag
+                .iter()
+                .map(|d| {
+                    let det = d[0] * d[2] - d[1] * d[1];
+                    [d[2] / det, -d[1] / det, d[0] / det]
+                })
+                .collect();
+            let apply = |p: &[f64], out: &mut [f64]| {
+                tl.apply(topo, mat, bytemuck::cast_slice(p), false, true, bytemuck::cast_slice_mut(out));
+            };
+            let precondition = |r: &[f64], z: &mut [f64]| {
+                z.par_chunks_mut(2).zip(r.par_chunks(2)).zip(inv.par_iter()).for_each(|((zc, rc), m)| {
+                    zc[0] = m[0] * rc[0] + m[1] * rc[1];
+                    zc[1] = m[1] * rc[0] + m[2] * rc[1];
+                });
+                if let Some(c) = coarse {
+                    c.correct(bytemuck::cast_slice(r), bytemuck::cast_slice_mut(z));
+                }
+            };
+            linalg::pcg_with(
+                apply,
+                precondition,
+                &b,
+                &mut x,
+                self.options.tolerance * b_norm,
+                self.options.max_iterations,
+            )
+        };
+        for (i, v) in self.u.iter_mut().enumerate() {
+            *v = [x[2 * i], x[2 * i + 1]];
+        }
+        self.last_iterations = report.iterations;
+        if fresh {
+            self.coarse_baseline_iterations = report.iterations;
+        }
+        self.remove_rigid_motion();
+        self.stress = self.tl.stresses(&self.topo, &self.mat, &self.u);
+        SolveReport {
+            iterations: report.iterations,
+            relative_residual: if b_norm > 0.0 { report.residual / b_norm } else { 0.0 },
+            kinetic_energy: 0.0,
+            converged: report.converged,
+        }
+    }
+
+    /// Removes the mean translation and rotation of the intact particles (the free body's
+    /// rigid modes, SPEC §6), which the energy does not see.
+    fn remove_rigid_motion(&mut self) {
+        let active: Vec<usize> = (0..self.topo.n).filter(|&i| self.intact[i]).collect();
+        if active.is_empty() {
+            return;
+        }
+        let pos = &self.topo.pos;
+        let m = active.len() as f64;
+        let (mut cx, mut cy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
+        for &i in &active {
+            cx += pos[i][0];
+            cy += pos[i][1];
+            tx += self.u[i][0];
+            ty += self.u[i][1];
+        }
+        let (cx, cy, tx, ty) = (cx / m, cy / m, tx / m, ty / m);
+        // Least-squares rotation ω about the centroid: Σ r × (u − t) / Σ |r|².
+        let (mut num, mut den) = (0.0, 0.0);
+        for &i in &active {
+            let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
+            num += rx * (self.u[i][1] - ty) - ry * (self.u[i][0] - tx);
+            den += rx * rx + ry * ry;
+        }
+        let omega = if den > 0.0 { num / den } else { 0.0 };
+        for &i in &active {
+            let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
+            self.u[i][0] -= tx - omega * ry;
+            self.u[i][1] -= ty + omega * rx;
+        }
+    }
+}
+
+/// Maximum in-plane principal stress of [σxx, σyy, σxy].
+pub fn max_principal(s: [f64; 3]) -> f64 {
+    let c = 0.5 * (s[0] + s[1]);
+    let r = (0.25 * (s[0] - s[1]).powi(2) + s[2] * s[2]).sqrt();
+    c + r
+}

@@ -1,0 +1,367 @@
+//! The total-Lagrangian SPH operator (SPEC §6): corrected kernel gradients, the elastic energy
+//! Π = Σ V_i ψ(ε_i) and an hourglass penalty, applied matrix-free.
+//!
+//! With H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij (L_i the inverse moment matrix, so H is exact
+//! for linear fields) and δ_ij = u_j − u_i − H_i x_ij (the part of a pair's relative motion the
+//! gradient does not explain), the energy
+//!
+//!   Π(u) = Σ_i V_i [½ ε_i : C_i : ε_i + σ_s,i tr ε_i] + ½ Σ_i Σ_j w_ij |δ_ij|²
+//!
+//! is quadratic, invariant under rigid motion, and its gradient is the internal force. So the
+//! equilibrium K u = f_s is a symmetric positive semi-definite system (null space: the rigid
+//! modes) that conjugate gradients solve. Free shrinkage u = −(1+ν)αΔh x has H exact, δ = 0 and
+//! σ = 0, hence is reproduced exactly.
+//!
+//! The hot loop reads per pair only a neighbour index and 20 bytes of f32 geometry
+//! (V_j ∇_i W_ij, x_ij, W_ij / r_ij²); everything per particle is f64. Because the reverse pair
+//! has the negated gradient and separation (uniform volumes), the force pass needs no reverse
+//! index.
+
+use rayon::prelude::*;
+
+use super::{Materials, Topology};
+use crate::solver::linalg::CHUNK;
+
+/// Smallest eigenvalue of the (symmetrised) moment matrix Σ V_j ∇_i W_ij ⊗ x_ij below which a
+/// particle counts as detached: it is ≈ I on a full stencil and ≈ 0.5 I at a straight surface.
+const MIN_MOMENT: f64 = 0.15;
+
+/// Stiffness left to an inactive particle's own displacement, as a fraction of E·V/dx²: enough
+/// to keep the system definite, far too small to carry load.
+const INACTIVE_SPRING: f64 = 1e-9;
+
+pub(super) struct TotalLagrangian {
+    hourglass: f64,
+    /// Per pair, zero when the pair is inactive (either end failed): V_j ∇_i W_ij.
+    pg: Vec<[f32; 2]>,
+    /// Per pair: x_j − x_i.
+    px: Vec<[f32; 2]>,
+    /// Per pair, zero when inactive: W_ij / r_ij² (symmetric in i, j).
+    pw: Vec<f32>,
+    /// Per particle, zero when inactive: L_i = M_i⁻¹ as [xx, xy, yx, yy].
+    l: Vec<[f64; 4]>,
+    /// Per particle, zero when inactive: hourglass factor c_i with w_ij = c_i W_ij / r_ij².
+    c_hg: Vec<f64>,
+    /// Per particle: Σ_j V_j ∇_i W_ij over active pairs (uncorrected).
+    gsum: Vec<[f64; 2]>,
+    /// Per particle: the spring of an inactive particle (0 when active).
+    spring: Vec<f64>,
+    /// Per particle: the 2×2 diagonal block of K, [xx, xy, yy].
+    pub(super) diag: Vec<[f64; 3]>,
+    /// Per particle: has a gradient and carries stress.
+    pub(super) active: Vec<bool>,
+}
+
+impl TotalLagrangian {
+    pub(super) fn new(topo: &Topology, hourglass: f64) -> Self {
+        let n = topo.n;
+        let pairs = topo.nbrs.len();
+        let mut op = TotalLagrangian {
+            hourglass,
+            pg: vec![[0.0; 2]; pairs],
+            px: topo.sep.iter().map(|s| [s[0] as f32, s[1] as f32]).collect(),
+            pw: vec![0.0; pairs],
+            l: vec![[0.0; 4]; n],
+            c_hg: vec![0.0; n],
+            gsum: vec![[0.0; 2]; n],
+            spring: vec![0.0; n],
+            diag: vec![[0.0; 3]; n],
+            active: vec![false; n],
+        };
+        op.rebuild(topo, &vec![true; n], None);
+        op
+    }
+
+    /// Recomputes the operator after failures (`intact` false for failed particles). With
+    /// `around`, only the pairs and particles within one support of those particles change.
+    pub(super) fn rebuild(&mut self, topo: &Topology, intact: &[bool], around: Option<&[usize]>) {
+        let n = topo.n;
+        let mut touched = vec![around.is_none(); n];
+        if let Some(list) = around {
+            for &f in list {
+                touched[f] = true;
+                for &j in topo.neighbours(f) {
+                    touched[j as usize] = true;
+                }
+            }
+        }
+        // Pair data of touched rows, written through per-row slices.
+        let mut pg_rows = split_rows(&mut self.pg, &topo.offsets);
+        let mut pw_rows = split_rows(&mut self.pw, &topo.offsets);
+        pg_rows.par_iter_mut().zip(pw_rows.par_iter_mut()).enumerate().filter(|(i, _)| touched[*i]).for_each(
+            |(i, (pg, pw))| {
+                for (k, p) in (topo.offsets[i]..topo.offsets[i + 1]).enumerate() {
+                    let j = topo.nbrs[p] as usize;
+                    let on = intact[i] && intact[j];
+                    let g = topo.grad_raw[p];
+                    let s = topo.sep[p];
+                    let r2 = s[0] * s[0] + s[1] * s[1];
+                    pg[k] = if on { [g[0] as f32, g[1] as f32] } else { [0.0; 2] };
+                    pw[k] = if on { (topo.w[p] / r2) as f32 } else { 0.0 };
+                }
+            },
+        );
+        drop((pg_rows, pw_rows));
+        // Per-particle correction matrices and hourglass factors.
+        // Per touched particle: (index, L, hourglass factor, Σ V∇W, active).
+        type Row = (usize, [f64; 4], f64, [f64; 2], bool);
+        let rows: Vec<Row> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .filter(|&i| touched[i])
+            .map(|i| {
+                let range = topo.offsets[i]..topo.offsets[i + 1];
+                let (mut m, mut wsum, mut count) = ([0.0f64; 4], 0.0, 0);
+                let mut gs = [0.0f64; 2];
+                for p in range.clone() {
+                    let g = self.pg[p];
+                    if g == [0.0; 2] {
+                        continue;
+                    }
+                    let (gx, gy) = (g[0] as f64, g[1] as f64);
+                    let x = self.px[p];
+                    let (xx, xy) = (x[0] as f64, x[1] as f64);
+                    m[0] += gx * xx;
+                    m[1] += gx * xy;
+                    m[2] += gy * xx;
+                    m[3] += gy * xy;
+                    gs[0] += gx;
+                    gs[1] += gy;
+                    wsum += topo.volume * topo.w[p];
+                    count += 1;
+                }
+                let det = m[0] * m[3] - m[1] * m[2];
+                let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
+                let lambda_min = 0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt();
+                if !intact[i] || count < 3 || lambda_min < MIN_MOMENT || det.abs() < 1e-12 {
+                    return (i, [0.0; 4], 0.0, [0.0; 2], false);
+                }
+                let l = [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det];
+                let gsum = gs;
+                // w_ij = γ V E_i (V W_ij / Σ_j V W_ij) / r_ij²: per particle, the penalty has the
+                // scale of the elastic energy density E (δ/r)² whatever the neighbour count.
+                let c = self.hourglass * topo.volume * topo.youngs[i] * topo.volume / wsum;
+                (i, l, c, gsum, true)
+            })
+            .collect();
+        for (i, l, c, gsum, active) in rows {
+            self.l[i] = l;
+            self.c_hg[i] = c;
+            self.gsum[i] = gsum;
+            self.active[i] = active;
+            self.spring[i] =
+                if active { 0.0 } else { INACTIVE_SPRING * topo.youngs[i] * topo.volume / (topo.dx * topo.dx) };
+        }
+        self.compute_diagonal(topo);
+    }
+
+    /// H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij as [Hxx, Hxy, Hyx, Hyy] (zero when inactive).
+    #[inline]
+    fn gradient_of(&self, topo: &Topology, u: &[[f64; 2]], i: usize) -> [f64; 4] {
+        let mut a = [0.0f64; 4];
+        let ui = u[i];
+        for p in topo.offsets[i]..topo.offsets[i + 1] {
+            let g = self.pg[p];
+            let uj = u[topo.nbrs[p] as usize];
+            let (dx, dy) = (uj[0] - ui[0], uj[1] - ui[1]);
+            let (gx, gy) = (g[0] as f64, g[1] as f64);
+            a[0] += dx * gx;
+            a[1] += dx * gy;
+            a[2] += dy * gx;
+            a[3] += dy * gy;
+        }
+        // H = A Lᵀ.
+        let l = self.l[i];
+        [a[0] * l[0] + a[1] * l[1], a[0] * l[2] + a[1] * l[3], a[2] * l[0] + a[3] * l[1], a[2] * l[2] + a[3] * l[3]]
+    }
+
+    /// Stress [σxx, σyy, σxy] of every particle for displacement u (Pa).
+    pub(super) fn stresses(&self, topo: &Topology, mat: &Materials, u: &[[f64; 2]]) -> Vec<[f64; 3]> {
+        (0..topo.n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| if self.active[i] { stress(mat, i, self.gradient_of(topo, u, i), true) } else { [0.0; 3] })
+            .collect()
+    }
+
+    /// out = ∂Π/∂u at u. With `shrinkage`, the σ_s term is included (then −out at u = 0 is the
+    /// shrinkage load f_s); with `elastic` false, only the hourglass term (the dynamic
+    /// relaxation adds it to the seed's forces).
+    pub(super) fn apply(
+        &self,
+        topo: &Topology,
+        mat: &Materials,
+        u: &[[f64; 2]],
+        shrinkage: bool,
+        elastic: bool,
+        out: &mut [[f64; 2]],
+    ) {
+        let n = topo.n;
+        let v = topo.volume;
+        // Pass 1, per particle: H_i, σ_i, Q_i = Σ_j w_ij δ_ij ⊗ x_ij, and from them
+        // T_i L_i with T_i = V σ_i − Q_i (the "stress" of the force pass).
+        let per: Vec<([f64; 4], [f64; 4])> = (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| {
+                if !self.active[i] {
+                    return ([0.0; 4], [0.0; 4]);
+                }
+                let h = self.gradient_of(topo, u, i);
+                let mut t = if elastic {
+                    let s = stress(mat, i, h, shrinkage);
+                    [v * s[0], v * s[2], v * s[2], v * s[1]]
+                } else {
+                    [0.0; 4]
+                };
+                let c = self.c_hg[i];
+                if c != 0.0 {
+                    let ui = u[i];
+                    let mut q = [0.0f64; 4];
+                    for p in topo.offsets[i]..topo.offsets[i + 1] {
+                        let w = self.pw[p] as f64;
+                        if w == 0.0 {
+                            continue;
+                        }
+                        let x = self.px[p];
+                        let (xx, xy) = (x[0] as f64, x[1] as f64);
+                        let uj = u[topo.nbrs[p] as usize];
+                        let dx = uj[0] - ui[0] - (h[0] * xx + h[1] * xy);
+                        let dy = uj[1] - ui[1] - (h[2] * xx + h[3] * xy);
+                        q[0] += w * dx * xx;
+                        q[1] += w * dx * xy;
+                        q[2] += w * dy * xx;
+                        q[3] += w * dy * xy;
+                    }
+                    for k in 0..4 {
+                        t[k] -= c * q[k];
+                    }
+                }
+                let l = self.l[i];
+                // T L (2×2 product, row-major).
+                let tl = [
+                    t[0] * l[0] + t[1] * l[2],
+                    t[0] * l[1] + t[1] * l[3],
+                    t[2] * l[0] + t[3] * l[2],
+                    t[2] * l[1] + t[3] * l[3],
+                ];
+                (h, tl)
+            })
+            .collect();
+        // Pass 2, per particle k:
+        //   ∂Π/∂u_k = Σ_j [T_j g_jk + w_jk δ_jk] − T_k Σ_j g_kj − Σ_j w_kj δ_kj,
+        // with g_jk = −L_j V_k ∇_k W_kj (the reverse pair) and x_jk = −x_kj.
+        out.par_iter_mut().with_min_len(CHUNK).enumerate().for_each(|(k, o)| {
+            let uk = u[k];
+            let (hk, tlk) = per[k];
+            let ck = self.c_hg[k];
+            let mut acc = [0.0f64; 2];
+            let mut hg = [0.0f64; 2];
+            for p in topo.offsets[k]..topo.offsets[k + 1] {
+                let g = self.pg[p];
+                let w = self.pw[p] as f64;
+                if w == 0.0 {
+                    continue;
+                }
+                let j = topo.nbrs[p] as usize;
+                let (gx, gy) = (g[0] as f64, g[1] as f64);
+                let (hj, tlj) = per[j];
+                // −(T_j L_j) ∇: the reverse gradient.
+                acc[0] -= tlj[0] * gx + tlj[1] * gy;
+                acc[1] -= tlj[2] * gx + tlj[3] * gy;
+                let x = self.px[p];
+                let (xx, xy) = (x[0] as f64, x[1] as f64);
+                let uj = u[j];
+                let cj = self.c_hg[j];
+                // w_jk δ_jk = c_j ω (u_k − u_j + H_j x_kj), w_kj δ_kj = c_k ω (u_j − u_k − H_k x_kj).
+                let djk = [uk[0] - uj[0] + (hj[0] * xx + hj[1] * xy), uk[1] - uj[1] + (hj[2] * xx + hj[3] * xy)];
+                let dkj = [uj[0] - uk[0] - (hk[0] * xx + hk[1] * xy), uj[1] - uk[1] - (hk[2] * xx + hk[3] * xy)];
+                hg[0] += w * (cj * djk[0] - ck * dkj[0]);
+                hg[1] += w * (cj * djk[1] - ck * dkj[1]);
+            }
+            // −T_k Σ_j g_kj = −(T_k L_k) Σ_j V_j ∇_k W_kj.
+            let gs = self.gsum[k];
+            acc[0] -= tlk[0] * gs[0] + tlk[1] * gs[1];
+            acc[1] -= tlk[2] * gs[0] + tlk[3] * gs[1];
+            let s = if elastic && !shrinkage { self.spring[k] } else { 0.0 };
+            *o = [acc[0] + hg[0] + s * uk[0], acc[1] + hg[1] + s * uk[1]];
+        });
+    }
+
+    /// The 2×2 diagonal blocks of K (elastic + hourglass + spring), for the preconditioner.
+    fn compute_diagonal(&mut self, topo: &Topology) {
+        let n = topo.n;
+        let this = &*self;
+        let diag: Vec<[f64; 3]> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|k| {
+                let mut d = [0.0f64; 3];
+                // K_kk = Σ_i V_i [(λ+μ) c cᵀ + μ |c|² I] over the rows i whose H_i involves u_k,
+                // with c = c_ik its coefficient: c_kk = −gsum_k, c_jk = −L_j V ∇_k W_kj.
+                let add = |d: &mut [f64; 3], i: usize, c: [f64; 2]| {
+                    let e = &topo.elastic[i];
+                    let c2 = c[0] * c[0] + c[1] * c[1];
+                    d[0] += topo.volume * ((e.lambda + e.mu) * c[0] * c[0] + e.mu * c2);
+                    d[1] += topo.volume * (e.lambda + e.mu) * c[0] * c[1];
+                    d[2] += topo.volume * ((e.lambda + e.mu) * c[1] * c[1] + e.mu * c2);
+                };
+                let mut hg = 0.0;
+                if this.active[k] {
+                    let (l, gs) = (this.l[k], this.gsum[k]);
+                    let ckk = [-(l[0] * gs[0] + l[1] * gs[1]), -(l[2] * gs[0] + l[3] * gs[1])];
+                    add(&mut d, k, ckk);
+                    for p in topo.offsets[k]..topo.offsets[k + 1] {
+                        let x = this.px[p];
+                        let a = -1.0 - (ckk[0] * x[0] as f64 + ckk[1] * x[1] as f64);
+                        hg += this.c_hg[k] * this.pw[p] as f64 * a * a;
+                    }
+                }
+                for p in topo.offsets[k]..topo.offsets[k + 1] {
+                    let j = topo.nbrs[p] as usize;
+                    if !this.active[j] || this.pw[p] == 0.0 {
+                        continue;
+                    }
+                    let g = this.pg[p];
+                    let l = this.l[j];
+                    let cjk = [-(l[0] * g[0] as f64 + l[1] * g[1] as f64), -(l[2] * g[0] as f64 + l[3] * g[1] as f64)];
+                    add(&mut d, j, cjk);
+                    // Hourglass terms of H_j's pairs (j, m): a = [m == k] − c_jk·x_jm.
+                    for q in topo.offsets[j]..topo.offsets[j + 1] {
+                        let x = this.px[q];
+                        let m = topo.nbrs[q] as usize;
+                        let a = if m == k { 1.0 } else { 0.0 } - (cjk[0] * x[0] as f64 + cjk[1] * x[1] as f64);
+                        hg += this.c_hg[j] * this.pw[q] as f64 * a * a;
+                    }
+                }
+                d[0] += hg + this.spring[k];
+                d[2] += hg + this.spring[k];
+                d
+            })
+            .collect();
+        self.diag = diag;
+    }
+}
+
+/// Plane-strain stress of particle i from its displacement gradient H (SPEC §5):
+/// σ = λ tr ε I + 2μ ε (+ σ_s I).
+#[inline]
+fn stress(mat: &Materials, i: usize, h: [f64; 4], shrinkage: bool) -> [f64; 3] {
+    let e = &mat.elastic[i];
+    let (exx, eyy, exy) = (h[0], h[3], 0.5 * (h[1] + h[2]));
+    let tr = exx + eyy;
+    let s = if shrinkage { mat.shrinkage_stress[i] } else { 0.0 };
+    [e.lambda * tr + 2.0 * e.mu * exx + s, e.lambda * tr + 2.0 * e.mu * eyy + s, 2.0 * e.mu * exy]
+}
+
+/// Splits a per-pair array into the mutable slices of each particle's pairs.
+fn split_rows<'a, T>(data: &'a mut [T], offsets: &[usize]) -> Vec<&'a mut [T]> {
+    let mut rows = Vec::with_capacity(offsets.len() - 1);
+    let mut rest = data;
+    for w in offsets.windows(2) {
+        let (row, tail) = rest.split_at_mut(w[1] - w[0]);
+        rows.push(row);
+        rest = tail;
+    }
+    rows
+}

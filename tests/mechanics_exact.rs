@@ -1,0 +1,175 @@
+//! SPEC §10.2–10.3: the quasi-static mechanics against exact elastic solutions.
+//!
+//! The lattice disk's surface is a staircase, not a circle: at its corners the stress of a
+//! single particle departs from the smooth-circle solution by an amount that does not shrink
+//! with dx at a fixed number of rows from the surface. So the radial profile (ring averages,
+//! one ring per particle row) is compared with the exact σ_r(r), σ_θ(r); pointwise errors are
+//! checked beyond a fixed physical depth (2 mm) and as an RMS, and all of them are printed.
+
+mod common;
+
+use workbench::solver::exact::{DiskDrying, RadialStress};
+use workbench::solver::mechanics::{Mechanics, MechanicsOptions, MechanicsSolverKind};
+use workbench::solver::Simulation;
+
+fn options(solver: MechanicsSolverKind) -> MechanicsOptions {
+    let mut o = common::config("baseline", &[]).mechanics;
+    o.solver = solver;
+    o.tolerance = 1e-8;
+    o.max_iterations = 200_000;
+    o
+}
+
+/// A homogeneous mortar disk at spacing dx (mm) and its mechanics.
+fn homogeneous(dx_mm: f64, solver: MechanicsSolverKind) -> (Simulation, Mechanics) {
+    let set = format!("geometry.dx_mm={dx_mm}");
+    let sim =
+        Simulation::new(common::config("baseline", &["aggregates.pa=0", "effects=[\"diffusion\"]", &set])).unwrap();
+    let c = sim.config();
+    let m = Mechanics::new(
+        sim.particles(),
+        sim.neighbours(),
+        sim.kernel(),
+        sim.phases(),
+        &c.materials,
+        c.alpha,
+        options(solver),
+    );
+    (sim, m)
+}
+
+/// SPEC §10.2. The total-Lagrangian solver reproduces free shrinkage to solver precision
+/// (its corrected gradients are exact for the linear field). The seed's plain-SPH formulation
+/// does not: its truncated kernels at the surface push on the outer rows, which settle with a
+/// spurious stress of the order of EαΔh there; deeper than 3 mm it is small. Both are printed.
+#[test]
+fn free_shrinkage_contracts_without_stress() {
+    for (solver, u_tol, s_tol, deep_tol) in [
+        (MechanicsSolverKind::TotalLagrangianCg, 0.02, 0.01, 0.01),
+        (MechanicsSolverKind::DynamicRelaxation, 0.1, 1.5, 0.1),
+    ] {
+        let (sim, mut m) = homogeneous(1.0, solver);
+        let c = sim.config();
+        let dh = 0.3;
+        let h = vec![c.h0 - dh; sim.particles().n_real];
+        m.set_humidity(&h, c.h0);
+        let report = m.solve();
+        assert!(report.converged, "{solver:?}: {report:?}");
+        let mat = c.materials.mortar;
+        let (e, nu) = (mat.youngs_modulus_pa, mat.poisson_ratio);
+        let scale = e * c.alpha * dh;
+        let p = sim.particles();
+        let (mut worst_u, mut worst_s, mut worst_deep) = (0.0f64, 0.0f64, 0.0f64);
+        let expect = -(1.0 + nu) * c.alpha * dh;
+        for i in 0..p.n_real {
+            let u = m.displacement()[i];
+            let err = ((u[0] - expect * p.x[i]).powi(2) + (u[1] - expect * p.y[i]).powi(2)).sqrt();
+            worst_u = worst_u.max(err / (expect.abs() * p.radius));
+            let s = m.stress()[i];
+            let rel = s[0].abs().max(s[1].abs()).max(s[2].abs()) / scale;
+            worst_s = worst_s.max(rel);
+            if p.radius_of(i) < p.radius - 3e-3 {
+                worst_deep = worst_deep.max(rel);
+            }
+        }
+        println!(
+            "{solver:?}: {} iterations; worst displacement error {:.3e} of (1+ν)αΔh·R; worst stress {:.3e} of EαΔh, {:.3e} deeper than 3 mm",
+            report.iterations, worst_u, worst_s, worst_deep
+        );
+        assert!(worst_u < u_tol && worst_s < s_tol && worst_deep < deep_tol, "{solver:?}");
+    }
+}
+
+#[derive(Debug)]
+struct StressErrors {
+    /// Largest ring-average error of σ_θ and σ_r beyond the two outermost rows (of σ_θ(R)).
+    profile: f64,
+    /// Ring-average hoop stress of the outermost row, relative to the exact value there.
+    surface_hoop: f64,
+    /// Largest pointwise error deeper than 2 mm (of σ_θ(R)).
+    pointwise_deep: f64,
+    /// RMS pointwise error beyond the two outermost rows (of σ_θ(R)).
+    rms: f64,
+}
+
+fn radial_drying(dx_mm: f64, solver: MechanicsSolverKind) -> StressErrors {
+    let (sim, mut m) = homogeneous(dx_mm, solver);
+    let c = sim.config();
+    let tau = 0.02;
+    let exact_h = DiskDrying::new(c.h0, c.h_boundary, 1e-3);
+    let p = sim.particles();
+    let r_disk = p.radius;
+    let h: Vec<f64> = (0..p.n_real).map(|i| exact_h.humidity(p.radius_of(i) / r_disk, tau)).collect();
+    m.set_humidity(&h, c.h0);
+    let report = m.solve();
+    assert!(report.converged, "{report:?}");
+    let mat = c.materials.mortar;
+    let alpha = c.alpha;
+    let exact = RadialStress::new(r_disk, mat.youngs_modulus_pa, mat.poisson_ratio, |r| {
+        -alpha * (c.h0 - exact_h.humidity(r / r_disk, tau))
+    });
+    let scale = exact.stress(r_disk).1;
+    let rows = (r_disk / p.dx).ceil() as usize + 1;
+    // Per row: Σ σ_r, Σ σ_θ, Σ exact σ_r, Σ exact σ_θ, count.
+    let mut ring = vec![[0.0f64; 5]; rows];
+    let (mut deep, mut sq, mut count) = (0.0f64, 0.0, 0.0);
+    for i in 0..p.n_real {
+        let r = p.radius_of(i);
+        let s = m.stress()[i];
+        let (cos, sin) = if r > 0.0 { (p.x[i] / r, p.y[i] / r) } else { (1.0, 0.0) };
+        let sr = s[0] * cos * cos + s[1] * sin * sin + 2.0 * s[2] * sin * cos;
+        let st = s[0] * sin * sin + s[1] * cos * cos - 2.0 * s[2] * sin * cos;
+        let (er, et) = exact.stress(r);
+        let row = ((r_disk - r) / p.dx).floor() as usize;
+        for (k, v) in [sr, st, er, et, 1.0].into_iter().enumerate() {
+            ring[row][k] += v;
+        }
+        let err = (st - et).abs().max((sr - er).abs()) / scale;
+        if r < r_disk - 2e-3 {
+            deep = deep.max(err);
+        }
+        if row >= 2 {
+            sq += ((st - et).powi(2) + (sr - er).powi(2)) / (scale * scale);
+            count += 2.0;
+        }
+    }
+    let profile = ring[2..]
+        .iter()
+        .filter(|v| v[4] > 0.0)
+        .map(|v| ((v[1] - v[3]).abs().max((v[0] - v[2]).abs())) / v[4] / scale)
+        .fold(0.0, f64::max);
+    let surface_hoop = (ring[0][1] - ring[0][3]) / ring[0][3];
+    let e = StressErrors { profile, surface_hoop, pointwise_deep: deep, rms: (sq / count).sqrt() };
+    println!(
+        "{solver:?} dx = {dx_mm} mm ({} iterations): profile error {:.2} %, outer-row hoop {:+.2} %, pointwise beyond 2 mm {:.2} %, RMS {:.2} % (of σ_θ(R) = {:.3} MPa)",
+        report.iterations,
+        e.profile * 100.0,
+        e.surface_hoop * 100.0,
+        e.pointwise_deep * 100.0,
+        e.rms * 100.0,
+        scale / 1e6
+    );
+    e
+}
+
+#[test]
+fn radial_drying_matches_timoshenko() {
+    let coarse = radial_drying(1.0, MechanicsSolverKind::TotalLagrangianCg);
+    let fine = radial_drying(0.5, MechanicsSolverKind::TotalLagrangianCg);
+    for e in [&coarse, &fine] {
+        assert!(e.profile < 0.05, "{e:?}");
+        assert!(e.surface_hoop.abs() < 0.10, "{e:?}");
+        assert!(e.pointwise_deep < 0.05, "{e:?}");
+    }
+    assert!(fine.rms < coarse.rms, "{coarse:?} → {fine:?}");
+    assert!(fine.pointwise_deep < coarse.pointwise_deep, "{coarse:?} → {fine:?}");
+}
+
+/// The seed's formulation (dynamic relaxation) on the same problem: it converges, and its
+/// plain-SPH surface is measured (it overestimates the outer-row hoop stress by ~18 %).
+#[test]
+fn radial_drying_with_the_seeds_formulation() {
+    let e = radial_drying(1.0, MechanicsSolverKind::DynamicRelaxation);
+    assert!(e.profile < 0.10 && e.rms < 0.06, "{e:?}");
+    assert!(e.surface_hoop.abs() < 0.30, "{e:?}");
+}
