@@ -7,10 +7,15 @@
 // Index loops over parallel per-particle arrays (structure of arrays) read better than zips.
 #![allow(clippy::needless_range_loop)]
 
+pub mod app;
+pub mod canvas;
 pub mod colormap;
+pub mod export;
+pub mod picture;
 pub mod preset;
 pub mod progress;
 pub mod recording;
 pub mod run;
 pub mod solver;
 pub mod summary;
+pub mod watch;

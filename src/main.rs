@@ -1,4 +1,5 @@
-//! `workbench`: run a preset to a Rerun recording, list presets.
+//! `workbench`: run a preset to a Rerun recording (file and/or viewer), watch a preset and
+//! re-run it on every edit, list presets and keys.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -8,11 +9,11 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+use workbench::app::{self, Outputs};
 use workbench::preset::{self, Preset};
-use workbench::progress::ProgressObserver;
-use workbench::recording::{RerunObserver, SinkSpec};
-use workbench::run::{self, Observer, RunOutcome, RunStatus};
-use workbench::summary::SummaryObserver;
+use workbench::recording::{SinkSpec, DEFAULT_VIEWER_URL};
+use workbench::run::RunStatus;
+use workbench::watch::{self, WatchRequest};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -33,15 +34,33 @@ struct RunArgs {
     /// Preset name (in the presets directory) or path to a .toml file.
     #[arg(long)]
     preset: Option<String>,
-    /// Write the recording to this .rrd file.
-    #[arg(long, value_name = "FILE.rrd")]
+    /// Write the recording to this .rrd file (with --watch: a directory of numbered runs).
+    #[arg(long, value_name = "FILE.rrd|DIR")]
     save: Option<PathBuf>,
-    /// Replace an existing recording or summary (the old file stays until the new one is complete).
+    /// Stream to a running Rerun viewer (default: its standard local address).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = DEFAULT_VIEWER_URL)]
+    connect: Option<String>,
+    /// Start a Rerun viewer (`rerun` on PATH) and stream to it.
+    #[arg(long, conflicts_with = "connect")]
+    spawn: bool,
+    /// Send to the recording every N steps (overrides record.every).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    every: Option<u64>,
+    /// Replace existing outputs (the old file stays until the new one is complete).
     #[arg(long)]
     force: bool,
     /// Write a JSON run summary (SPEC §15).
     #[arg(long, value_name = "FILE.json")]
     summary: Option<PathBuf>,
+    /// Write every recorded step as CSV and VTK (.vtp + .pvd series) into this directory.
+    #[arg(long, value_name = "DIR")]
+    export: Option<PathBuf>,
+    /// Write a picture of the final humidity and crack pattern.
+    #[arg(long, value_name = "FILE.png")]
+    png: Option<PathBuf>,
+    /// Re-run whenever the preset file (or one it inherits from) is saved.
+    #[arg(long)]
+    watch: bool,
     /// Override a preset key for this run, e.g. --set aggregates.pa=0.2 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -83,63 +102,58 @@ fn list_presets(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn load_preset(args: &RunArgs) -> Result<Preset> {
+/// The preset file and the overrides (`--set`, `--every`) of a run.
+fn preset_request(args: &RunArgs) -> Result<(PathBuf, Vec<(String, toml::Value)>)> {
     let name = args.preset.as_deref().context("no preset given: use --preset NAME (see `workbench presets`)")?;
-    let overrides = args.set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+    let mut overrides = args.set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+    overrides.extend(app::every_override(args.every));
     let path = preset::locate(name, &presets_dir(args.presets_dir.clone()))?;
-    Ok(Preset::load(&path, &overrides)?)
+    Ok((path, overrides))
 }
 
-fn report(outcome: &RunOutcome) {
-    let t = &outcome.timing;
-    eprintln!(
-        "{} steps, {:.2} days simulated, mean humidity {:.4}",
-        outcome.steps,
-        outcome.sim_time_s / 86_400.0,
-        outcome.final_metrics.mean_humidity
-    );
-    eprintln!(
-        "wall time {:.2} s: setup {:.2}, diffusion {:.2} ({} CG iterations), mechanics {:.2}, failure {:.2}, cracks {:.2}, recording {:.2}",
-        t.total.as_secs_f64(),
-        t.setup.as_secs_f64(),
-        t.diffusion.as_secs_f64(),
-        outcome.counts.cg_iterations,
-        t.mechanics.as_secs_f64(),
-        t.failure.as_secs_f64(),
-        t.cracks.as_secs_f64(),
-        t.recording.as_secs_f64()
-    );
-    for w in &outcome.warnings {
-        eprintln!("warning: {w}");
-    }
+fn run_once(args: &RunArgs, stop: &AtomicBool) -> Result<RunStatus> {
+    let (path, overrides) = preset_request(args)?;
+    let preset = Preset::load(&path, &overrides)?;
+    let outputs = Outputs {
+        sinks: SinkSpec {
+            save: args.save.clone(),
+            force: args.force,
+            connect: args.connect.clone(),
+            spawn: args.spawn,
+            name: None,
+        },
+        summary: args.summary.clone(),
+        export: args.export.clone(),
+        png: args.png.clone(),
+        force: args.force,
+        quiet: args.quiet,
+    };
+    let outcome = app::execute(&preset, &outputs, &|| stop.load(Ordering::SeqCst))?;
+    Ok(outcome.status)
 }
 
-fn run_once(args: &RunArgs, stop: &AtomicBool) -> Result<RunOutcome> {
-    let preset = load_preset(args)?;
-    if let Some(path) = &args.summary {
-        if path.exists() && !args.force {
-            anyhow::bail!("--summary {}: the file exists; pass --force to replace it", path.display());
+fn run_watch(args: &RunArgs, stop: Arc<AtomicBool>) -> Result<()> {
+    if args.export.is_some() || args.png.is_some() || args.summary.is_some() {
+        anyhow::bail!("--watch writes a recording and a summary per run into --save DIR; --export, --png and --summary work on single runs (drop --watch)");
+    }
+    if args.save.is_none() && args.connect.is_none() && !args.spawn {
+        anyhow::bail!("--watch needs somewhere to send the runs: --connect (a running viewer), --spawn, or --save DIR");
+    }
+    if let Some(dir) = &args.save {
+        if dir.extension().is_some_and(|e| e == "rrd") {
+            anyhow::bail!("--watch --save {}: give a directory; each run writes <preset>-<n>.rrd there", dir.display());
         }
     }
-    let mut observers: Vec<Box<dyn Observer>> = Vec::new();
-    if args.save.is_some() {
-        observers.push(Box::new(RerunObserver::new(SinkSpec { save: args.save.clone(), force: args.force })?));
-    }
-    if let Some(path) = &args.summary {
-        observers.push(Box::new(SummaryObserver::new(path.clone())));
-    }
-    observers.push(Box::new(ProgressObserver::new(args.quiet)));
-    if args.save.is_none() && args.summary.is_none() && !args.quiet {
-        eprintln!("note: neither --save nor --summary given; the run writes nothing");
-    }
-    let outcome = run::run(&preset, &mut observers, stop)?;
-    if !args.quiet {
-        report(&outcome);
-        if let Some(path) = &args.save {
-            eprintln!("recording: {}", path.display());
-        }
-    }
-    Ok(outcome)
+    let (path, overrides) = preset_request(args)?;
+    let request = WatchRequest {
+        preset: path,
+        overrides,
+        save_dir: args.save.clone(),
+        connect: args.connect.clone(),
+        spawn: args.spawn,
+        quiet: args.quiet,
+    };
+    watch::watch(&request, stop)
 }
 
 fn main() -> ExitCode {
@@ -155,19 +169,24 @@ fn main() -> ExitCode {
             eprintln!("\ninterrupted: finishing the current step and closing the recording (Ctrl-C again to abort)");
         });
     }
-    let result = match cli.command {
-        Some(Command::Presets { presets_dir: dir }) => list_presets(&presets_dir(dir)).map(|_| None),
+    // Run inside the thread pool: the sequential parts then execute on a pool thread instead of
+    // competing for the two cores with idle workers spinning between parallel loops (measured:
+    // a third of the CPU time went to the kernel's scheduler on small disks).
+    let pool = rayon::ThreadPoolBuilder::new().build().expect("thread pool");
+    let result = pool.install(|| match cli.command {
+        Some(Command::Presets { presets_dir: dir }) => list_presets(&presets_dir(dir)).map(|_| RunStatus::Completed),
         Some(Command::Keys) => {
             for (key, allowed, default, help) in preset::key_table() {
                 println!("{key:<38} {help}\n{:<38} allowed: {allowed}; default: {default}", "");
             }
-            Ok(None)
+            Ok(RunStatus::Completed)
         }
-        None => run_once(&cli.run, &stop).map(Some),
-    };
+        None if cli.run.watch => run_watch(&cli.run, stop.clone()).map(|_| RunStatus::Completed),
+        None => run_once(&cli.run, &stop),
+    });
     match result {
-        Ok(Some(outcome)) if outcome.status == RunStatus::Interrupted => ExitCode::from(130),
-        Ok(_) => ExitCode::SUCCESS,
+        Ok(RunStatus::Interrupted) => ExitCode::from(130),
+        Ok(RunStatus::Completed) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

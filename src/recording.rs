@@ -18,13 +18,42 @@ use crate::solver::{Simulation, StepMetrics};
 /// Rerun application id (SPEC §14).
 pub const APPLICATION_ID: &str = "workbench";
 
-/// Where a recording goes.
+/// The standard address of a local viewer (what `rerun` listens on by default).
+pub const DEFAULT_VIEWER_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Where a recording goes: a file, a running viewer, or both.
 #[derive(Clone, Debug, Default)]
 pub struct SinkSpec {
     /// Write an `.rrd` file here.
     pub save: Option<PathBuf>,
     /// Replace an existing file.
     pub force: bool,
+    /// Stream to the viewer at this gRPC URL.
+    pub connect: Option<String>,
+    /// Start a viewer (`rerun` on PATH) and stream to it.
+    pub spawn: bool,
+    /// Recording name shown in the viewer (default: the preset's name).
+    pub name: Option<String>,
+}
+
+impl SinkSpec {
+    pub fn is_empty(&self) -> bool {
+        self.save.is_none() && self.connect.is_none() && !self.spawn
+    }
+}
+
+/// Starts a viewer for `--spawn`, with a clear error when `rerun` is missing, and returns the
+/// URL to stream to.
+pub fn spawn_viewer() -> Result<String> {
+    let on_path = std::env::var_os("PATH")
+        .map(|paths| std::env::split_paths(&paths).any(|dir| dir.join("rerun").is_file()))
+        .unwrap_or(false);
+    if !on_path {
+        bail!("--spawn needs the Rerun viewer `rerun` on PATH: pip install \"rerun-sdk==0.36.3\" (or use --connect to a running viewer)");
+    }
+    let info = rerun::spawn(&rerun::SpawnOptions { wait_for_bind: true, ..Default::default() })
+        .map_err(|e| anyhow::anyhow!("--spawn: could not start the viewer: {e}"))?;
+    Ok(format!("rerun+http://127.0.0.1:{}/proxy", info.port))
 }
 
 /// The temporary file a recording is written to until it is complete.
@@ -32,6 +61,32 @@ pub fn partial_path(path: &Path) -> PathBuf {
     let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
     name.push(".partial");
     path.with_file_name(name)
+}
+
+/// Whether something accepts TCP connections at the host and port of a viewer URL.
+fn viewer_reachable(url: &str) -> bool {
+    use std::net::ToSocketAddrs;
+    let authority = url.split("://").nth(1).unwrap_or(url).split('/').next().unwrap_or("");
+    authority
+        .to_socket_addrs()
+        .ok()
+        .and_then(|mut a| a.next())
+        .is_some_and(|addr| std::net::TcpStream::connect_timeout(&addr, std::time::Duration::from_millis(500)).is_ok())
+}
+
+/// Claims `FILE.rrd.partial` for this run: creating it fails if another run is writing the
+/// same recording (or a crashed run left it behind), so two runs never share a file.
+fn claim_partial(path: &Path) -> Result<PathBuf> {
+    let partial = partial_path(path);
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&partial) {
+        Ok(_) => Ok(partial),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => bail!(
+            "--save {}: {} exists: another run is writing this recording, or an interrupted one left it (remove it if no run is active)",
+            path.display(),
+            partial.display()
+        ),
+        Err(e) => Err(e).with_context(|| format!("cannot create {}", partial.display())),
+    }
 }
 
 /// Refuses to start a run whose recording would replace an existing file without `--force`.
@@ -82,10 +137,43 @@ pub fn default_blueprint(with_stress: bool, with_cracks: bool) -> Blueprint {
     Blueprint::new(Vertical::new([Horizontal::new(views).into(), plots.into()]).with_row_shares([0.65, 0.35]))
 }
 
+/// The streams of one recording: one to the file, one to the viewer, sharing a recording id.
+/// They are separate so that a viewer that never answers cannot hold up the file: the file
+/// stream is closed (footer written) on its own, and a stuck viewer stream is let go of in the
+/// background.
+struct Streams {
+    file: Option<RecordingStream>,
+    viewer: Option<RecordingStream>,
+}
+
+impl Streams {
+    fn each(&self) -> impl Iterator<Item = &RecordingStream> {
+        self.file.iter().chain(self.viewer.iter())
+    }
+    fn log<AS: ?Sized + rerun::AsComponents>(&self, path: &str, what: &AS) -> rerun::RecordingStreamResult<()> {
+        for r in self.each() {
+            r.log(path, what)?;
+        }
+        Ok(())
+    }
+    fn log_static<AS: ?Sized + rerun::AsComponents>(&self, path: &str, what: &AS) -> rerun::RecordingStreamResult<()> {
+        for r in self.each() {
+            r.log_static(path, what)?;
+        }
+        Ok(())
+    }
+    fn set_time(&self, step: i64, sim_time_s: f64) {
+        for r in self.each() {
+            r.set_time_sequence("step", step);
+            r.set_duration_secs("sim_time", sim_time_s);
+        }
+    }
+}
+
 /// Writes the recording of one run.
 pub struct RerunObserver {
     spec: SinkSpec,
-    rec: Option<RecordingStream>,
+    rec: Option<Streams>,
     h_boundary: f64,
     h0: f64,
     /// Particle positions in viewer coordinates (mm, y up).
@@ -93,6 +181,10 @@ pub struct RerunObserver {
     radius_mm: f32,
     /// Stress that maps to the ends of the stress colour scale (MPa).
     stress_scale_mpa: f64,
+    /// The viewer streamed to, if any.
+    viewer_url: Option<String>,
+    /// Warnings about the sinks (a viewer that did not answer), for the caller to print.
+    pub sink_warnings: Vec<String>,
 }
 
 impl RerunObserver {
@@ -108,10 +200,12 @@ impl RerunObserver {
             positions: Vec::new(),
             radius_mm: 0.0,
             stress_scale_mpa: 1.0,
+            viewer_url: None,
+            sink_warnings: Vec::new(),
         })
     }
 
-    fn rec(&self) -> &RecordingStream {
+    fn rec(&self) -> &Streams {
         self.rec.as_ref().expect("recording started")
     }
 }
@@ -125,22 +219,47 @@ impl Observer for RerunObserver {
         let config = sim.config();
         self.h_boundary = config.h_boundary;
         self.h0 = config.h0;
-        let builder = RecordingStreamBuilder::new(APPLICATION_ID)
-            .recording_name(preset.name.clone())
-            .with_default_blueprint(default_blueprint(config.effects.shrinkage, config.effects.cracking));
-        let rec = match &self.spec.save {
-            Some(path) => {
-                let partial = partial_path(path);
-                builder.save(&partial).with_context(|| format!("cannot write {}", partial.display()))?
-            }
-            None => builder.buffered()?,
+        let name = self.spec.name.clone().unwrap_or_else(|| preset.name.clone());
+        let id = rerun::external::re_log_types::RecordingId::random();
+        let builder = || {
+            RecordingStreamBuilder::new(APPLICATION_ID)
+                .recording_id(id.clone())
+                .recording_name(name.clone())
+                .with_default_blueprint(default_blueprint(config.effects.shrinkage, config.effects.cracking))
         };
-        // Wall-clock timestamps would make two runs of one preset differ byte for byte.
-        rec.set_log_time_enabled(false);
+        let file = match &self.spec.save {
+            Some(path) => {
+                let partial = claim_partial(path)?;
+                Some(builder().save(&partial).with_context(|| format!("cannot write {}", partial.display()))?)
+            }
+            None => None,
+        };
+        let url = if self.spec.spawn { Some(spawn_viewer()?) } else { self.spec.connect.clone() };
+        let viewer = match &url {
+            Some(url) => {
+                let uri = url.parse().map_err(|e| {
+                    anyhow::anyhow!("--connect {url}: not a Rerun gRPC URL ({e}); e.g. {DEFAULT_VIEWER_URL}")
+                })?;
+                if !viewer_reachable(url) {
+                    eprintln!(
+                        "warning: no viewer is listening at {url}; the run goes on (and any file is still written)"
+                    );
+                }
+                let rec = builder().buffered()?;
+                rec.set_sinks((rerun::sink::GrpcSink::new(uri),));
+                Some(rec)
+            }
+            None => None,
+        };
+        self.viewer_url = url;
+        let rec = Streams { file, viewer };
+        for r in rec.each() {
+            // Wall-clock timestamps would make two runs of one preset differ byte for byte.
+            r.set_log_time_enabled(false);
+        }
         // Log lines before the first step belong to step 0; without a time they would be
         // static, and each static line would replace the one before.
-        rec.set_time_sequence("step", 0);
-        rec.set_duration_secs("sim_time", 0.0);
+        rec.set_time(0, 0.0);
 
         let p = sim.particles();
         let n = p.n_real;
@@ -193,8 +312,7 @@ impl Observer for RerunObserver {
 
     fn record(&mut self, sim: &Simulation, metrics: &StepMetrics) -> Result<()> {
         let rec = self.rec();
-        rec.set_time_sequence("step", metrics.step as i64);
-        rec.set_duration_secs("sim_time", metrics.sim_time_s);
+        rec.set_time(metrics.step as i64, metrics.sim_time_s);
         let h = sim.humidity();
         let (hb, h0) = (self.h_boundary, self.h0);
         let colors = h.iter().map(|&v| {
@@ -300,10 +418,24 @@ impl Observer for RerunObserver {
             ))
             .with_level(rerun::TextLogLevel::INFO),
         )?;
-        rec.flush_blocking().ok();
-        // Dropping the last handle closes the file sink, which writes the footer and joins its
-        // writer thread: only then is the file complete.
-        drop(rec);
+        // Dropping the file stream closes its sink, which writes the footer and joins its writer
+        // thread: only then is the file complete.
+        drop(rec.file);
+        // A viewer that is not listening makes the flush fail after its timeout; the file is
+        // unaffected, so this is a warning. The stuck stream is dropped in the background (its
+        // drop would wait for the viewer forever).
+        if let Some(viewer) = rec.viewer {
+            match viewer.flush_with_timeout(std::time::Duration::from_secs(5)) {
+                Ok(()) => drop(viewer),
+                Err(e) => {
+                    let url = self.viewer_url.clone().unwrap_or_default();
+                    let warning = format!("the viewer at {url} did not receive the whole recording ({e})");
+                    eprintln!("warning: {warning}");
+                    self.sink_warnings.push(warning);
+                    std::thread::spawn(move || drop(viewer));
+                }
+            }
+        }
         if let Some(path) = &self.spec.save {
             let partial = partial_path(path);
             std::fs::rename(&partial, path)

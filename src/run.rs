@@ -1,7 +1,6 @@
 //! Runs a preset: builds the scene, steps it to the end, and feeds the observers (recording,
 //! summary, progress). Data flows one way: preset → scene → solver → observers.
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
@@ -64,9 +63,9 @@ pub trait Observer {
     fn finish(&mut self, sim: &Simulation, outcome: &RunOutcome) -> Result<()>;
 }
 
-/// Builds the scene of `preset` and runs it, stopping at the next step boundary once `stop`
-/// is set. Observer failures abort the run after the others are finished.
-pub fn run(preset: &Preset, observers: &mut [Box<dyn Observer + '_>], stop: &AtomicBool) -> Result<RunOutcome> {
+/// Builds the scene of `preset` and runs it, stopping at the next step boundary once `stop()`
+/// is true. Observer failures abort the run after the others are finished.
+pub fn run(preset: &Preset, observers: &mut [Box<dyn Observer + '_>], stop: &dyn Fn() -> bool) -> Result<RunOutcome> {
     let started = Instant::now();
     let config = preset.to_config();
     let mut sim = Simulation::new(config).with_context(|| format!("cannot set up preset {}", preset.name))?;
@@ -98,7 +97,7 @@ pub fn run(preset: &Preset, observers: &mut [Box<dyn Observer + '_>], stop: &Ato
     let mut last_recorded = 0;
     let mut step_error = None;
     while !sim.is_finished() {
-        if stop.load(Ordering::SeqCst) {
+        if stop() {
             break;
         }
         if let Err(e) = sim.step() {

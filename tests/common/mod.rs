@@ -81,3 +81,109 @@ pub fn python(script: &str) -> String {
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
+
+/// The texts of a recording's `/log` entity, read with the Rerun reader, joined by newlines.
+pub fn read_log(path: &Path) -> String {
+    let script = format!(
+        r#"
+import rerun.experimental as rrx
+store = rrx.RrdReader({path:?}).stream().collect()
+log = store.reader(index="step", contents="/log").to_pandas()
+for c in log.columns:
+    if "Text" in c or "text" in c:
+        for v in log[c].dropna():
+            print(v if isinstance(v, str) else "\n".join(str(x) for x in v))
+"#,
+        path = path.display().to_string()
+    );
+    python(&script)
+}
+
+/// Reads a JSON file.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// What [`run_checked`] saw over a run.
+#[derive(Debug, Default)]
+pub struct RunChecks {
+    pub steps: u64,
+    pub solves: u64,
+    pub unconverged: usize,
+    pub largest_displacement_m: f64,
+    pub failed: usize,
+}
+
+/// Runs a scene to the end, asserting after every step the invariants of issue 5's hard-case
+/// suite: no NaN or infinity anywhere; humidity within [h_b, h0]; total moisture never rising;
+/// every equilibrium reaching its tolerance (residual force for CG, kinetic energy for dynamic
+/// relaxation) or, where `allow_unconverged`, at least reported as a warning; intact
+/// displacements below one particle spacing. `humidity_slack` is the excursion beyond
+/// [h_b, h0] allowed, as a fraction of h0 − h_b (zero but for round-off where the operator is
+/// monotone).
+pub fn run_checked(
+    config: SimulationConfig,
+    label: &str,
+    allow_unconverged: bool,
+    humidity_slack: f64,
+) -> (Simulation, RunChecks) {
+    let mut sim = Simulation::new(config).unwrap_or_else(|e| panic!("{label}: {e}"));
+    let (hb, h0, dx) = (sim.config().h_boundary, sim.config().h0, sim.config().dx_m);
+    let slack = 1e-9 + humidity_slack * (h0 - hb);
+    let mut checks = RunChecks::default();
+    let mut moisture = sim.metrics().total_moisture_m2;
+    while let Some(report) = sim.step().unwrap_or_else(|e| panic!("{label}: {e}")) {
+        let m = sim.metrics();
+        assert!(sim.humidity_all().iter().all(|h| h.is_finite()), "{label}: humidity not finite at step {}", m.step);
+        assert!(
+            m.min_humidity >= hb - slack && m.max_humidity <= h0 + slack,
+            "{label}: humidity [{}, {}] left [h_b, h0] at step {}",
+            m.min_humidity,
+            m.max_humidity,
+            m.step
+        );
+        assert!(
+            m.total_moisture_m2 <= moisture * (1.0 + 1e-12),
+            "{label}: total moisture rose at step {}: {} → {}",
+            m.step,
+            moisture,
+            m.total_moisture_m2
+        );
+        moisture = m.total_moisture_m2;
+        for e in &report.equilibria {
+            assert!(e.relative_residual.is_finite() && e.kinetic_energy.is_finite(), "{label}: {e:?}");
+            if !e.converged {
+                checks.unconverged += 1;
+                assert!(allow_unconverged, "{label}: equilibrium not reached at step {}: {e:?}", m.step);
+            }
+        }
+        if let Some(mech) = sim.mechanics() {
+            for (k, s) in mech.stress().iter().enumerate() {
+                assert!(s.iter().all(|v| v.is_finite()), "{label}: stress of particle {k} not finite");
+            }
+            for (u, ok) in mech.displacement().iter().zip(mech.intact()) {
+                assert!(u[0].is_finite() && u[1].is_finite(), "{label}: displacement not finite");
+                if *ok {
+                    checks.largest_displacement_m = checks.largest_displacement_m.max(u[0].hypot(u[1]));
+                }
+            }
+        }
+    }
+    let reported = sim.warnings().iter().filter(|w| w.contains("not reached")).count();
+    assert_eq!(reported, checks.unconverged, "{label}: every unconverged solve is reported: {:?}", sim.warnings());
+    assert!(checks.largest_displacement_m < dx, "{label}: displacement {} m is not below dx", checks.largest_displacement_m);
+    checks.steps = sim.step_count();
+    checks.solves = sim.counts().mechanics_solves;
+    checks.failed = sim.mechanics().map_or(0, |m| m.intact().iter().filter(|ok| !**ok).count());
+    println!(
+        "{label}: {} steps, {} solves ({} unconverged), largest displacement {:.2} µm = {:.3} dx, {} failed",
+        checks.steps,
+        checks.solves,
+        checks.unconverged,
+        checks.largest_displacement_m * 1e6,
+        checks.largest_displacement_m / dx,
+        checks.failed
+    );
+    (sim, checks)
+}

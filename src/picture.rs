@@ -1,0 +1,173 @@
+//! `--png FILE.png`: a picture of the final state — the humidity field with its colour bar
+//! beside the crack pattern over the phase map — titled with the preset's name and the day.
+//! Drawn directly into an RGB buffer (text in the public-domain 8×8 font of `font8x8`) and
+//! encoded with `png`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::canvas::Canvas;
+use crate::colormap;
+use crate::preset::Preset;
+use crate::run::{Observer, RunOutcome};
+use crate::solver::{Simulation, StepMetrics};
+
+/// Side of each square panel (px).
+pub const PANEL: usize = 480;
+const MARGIN: usize = 24;
+const TITLE: usize = 48;
+const BAR: usize = 18;
+const BAR_LABELS: usize = 56;
+const LEGEND: usize = 40;
+/// Picture size (px).
+pub const WIDTH: usize = MARGIN + PANEL + MARGIN + BAR + BAR_LABELS + MARGIN + PANEL + MARGIN;
+pub const HEIGHT: usize = TITLE + PANEL + LEGEND + MARGIN;
+
+const WHITE: [u8; 3] = [255, 255, 255];
+const BLACK: [u8; 3] = [20, 20, 20];
+const FAILED: [u8; 3] = [210, 30, 30];
+const CRACK: [u8; 3] = [90, 0, 0];
+
+/// Where particles land in a panel: the disk fills the panel, each particle a square cell.
+struct Layout {
+    radius_m: f64,
+    cell: i64,
+}
+
+impl Layout {
+    fn of(sim: &Simulation) -> Self {
+        let p = sim.particles();
+        Layout { radius_m: p.radius, cell: ((p.dx / (2.0 * p.radius) * PANEL as f64).ceil() as i64).max(1) }
+    }
+    /// Top-left corner of the cell of the particle at (x, y) in the panel starting at `left`.
+    fn to_px(&self, x: f64, y: f64, left: usize) -> (i64, i64) {
+        let (r, span) = (self.radius_m, PANEL as f64 - self.cell as f64);
+        let u = (x + r) / (2.0 * r) * span;
+        let v = (r - y) / (2.0 * r) * span;
+        (left as i64 + u.round() as i64, TITLE as i64 + v.round() as i64)
+    }
+}
+
+/// The centre pixel of particle `i`'s cell in the humidity panel (column, row).
+pub fn humidity_pixel(sim: &Simulation, i: usize) -> (usize, usize) {
+    let layout = Layout::of(sim);
+    let p = sim.particles();
+    let (x, y) = layout.to_px(p.x[i], p.y[i], MARGIN);
+    ((x + layout.cell / 2) as usize, (y + layout.cell / 2) as usize)
+}
+
+/// Renders the current state of `sim` as an RGB picture of `WIDTH` × `HEIGHT`.
+/// The crack segments are those of the last recorded step (the runner always records the last).
+pub fn render(sim: &Simulation, title: &str) -> Vec<u8> {
+    let mut canvas = Canvas::new(WIDTH, HEIGHT);
+    let (hb, h0) = (sim.config().h_boundary, sim.config().h0);
+    let p = sim.particles();
+    let layout = Layout::of(sim);
+    let (cell, to_px) = (layout.cell, |x, y, left| layout.to_px(x, y, left));
+    let left_a = MARGIN;
+    let left_b = MARGIN + PANEL + MARGIN + BAR + BAR_LABELS + MARGIN;
+    let damage = sim.damage();
+    let humidity = sim.humidity().to_vec();
+    let phases = sim.phases().to_vec();
+    for i in 0..p.n_real {
+        let c = colormap::humidity_color(humidity[i], hb, h0);
+        let (x, y) = to_px(p.x[i], p.y[i], left_a);
+        canvas.rect(x, y, cell, cell, [c[0], c[1], c[2]]);
+        let failed = damage.as_ref().is_some_and(|d| d[i] > 0.5);
+        let c = if failed {
+            FAILED
+        } else {
+            let c = colormap::phase_color(phases[i] as u8);
+            [c[0], c[1], c[2]]
+        };
+        let (x, y) = to_px(p.x[i], p.y[i], left_b);
+        canvas.rect(x, y, cell, cell, c);
+    }
+    if let Some(cracks) = sim.cracks_cached() {
+        let half = cell / 2;
+        for crack in &cracks.cracks {
+            for &(a, b) in &crack.segments {
+                let (pa, pb) =
+                    (to_px(p.x[a as usize], p.y[a as usize], left_b), to_px(p.x[b as usize], p.y[b as usize], left_b));
+                canvas.line((pa.0 + half, pa.1 + half), (pb.0 + half, pb.1 + half), CRACK);
+            }
+        }
+    }
+    // Colour bar: h0 at the top, h_b at the bottom.
+    let bar_x = (MARGIN + PANEL + MARGIN) as i64;
+    for k in 0..PANEL {
+        let t = 1.0 - k as f64 / (PANEL - 1) as f64;
+        let c = colormap::viridis(t);
+        canvas.rect(bar_x, (TITLE + k) as i64, BAR as i64, 1, [c[0], c[1], c[2]]);
+    }
+    for (frac, value) in [(0.0, h0), (0.5, 0.5 * (h0 + hb)), (1.0, hb)] {
+        let y = TITLE as i64 + (frac * (PANEL - 1) as f64) as i64;
+        canvas.rect(bar_x + BAR as i64, y, 5, 1, BLACK);
+        canvas.text(bar_x + BAR as i64 + 8, (y - 4).max(TITLE as i64), 1, &format!("{value:.2}"), BLACK);
+    }
+    canvas.text(bar_x, (TITLE + PANEL + 8) as i64, 1, "RH", BLACK);
+    // Title and legends.
+    canvas.text(MARGIN as i64, 12, 3, title, BLACK);
+    let legend_y = (TITLE + PANEL + 12) as i64;
+    canvas.text(left_a as i64, legend_y, 2, "relative humidity", BLACK);
+    let mut x = left_b as i64;
+    let entries: [([u8; 3], &str); 4] =
+        [(FAILED, "failed"), ([230, 140, 40], "ITZ"), ([70, 80, 100], "aggregate"), ([190, 190, 185], "mortar")];
+    for (c, label) in entries {
+        canvas.rect(x, legend_y, 14, 14, c);
+        canvas.text(x + 18, legend_y + 3, 1, label, BLACK);
+        x += 18 + 8 * label.len() as i64 + 16;
+    }
+    canvas.rect(0, 0, WIDTH as i64, 1, WHITE);
+    canvas.px
+}
+
+/// Writes the picture at the end of the run.
+pub struct PictureObserver {
+    path: PathBuf,
+    title: String,
+}
+
+impl PictureObserver {
+    pub fn new(path: PathBuf, force: bool) -> Result<Self> {
+        if path.extension().and_then(|e| e.to_str()) != Some("png") {
+            anyhow::bail!("--png {}: the picture file must end in .png", path.display());
+        }
+        if path.exists() && !force {
+            anyhow::bail!("--png {}: the file exists; pass --force to replace it", path.display());
+        }
+        Ok(PictureObserver { path, title: String::new() })
+    }
+}
+
+/// Encodes an RGB buffer as PNG at `path` (through a temporary file).
+pub fn write_png(path: &std::path::Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
+    let tmp = crate::recording::partial_path(path);
+    {
+        let file = std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
+        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width as u32, height as u32);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(rgb)?;
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+impl Observer for PictureObserver {
+    fn start(&mut self, preset: &Preset, _sim: &Simulation) -> Result<()> {
+        self.title = preset.name.clone();
+        Ok(())
+    }
+
+    fn record(&mut self, _sim: &Simulation, _metrics: &StepMetrics) -> Result<()> {
+        Ok(())
+    }
+
+    fn finish(&mut self, sim: &Simulation, _outcome: &RunOutcome) -> Result<()> {
+        let title = format!("{}  day {:.1}", self.title, sim.time_s() / 86_400.0);
+        let rgb = render(sim, &title);
+        write_png(&self.path, &rgb, WIDTH, HEIGHT)
+    }
+}

@@ -1,0 +1,202 @@
+//! Issue 4 exports: the CSV and VTK files of `--export` parse back (the VTK with the real VTK
+//! reader, Python's `vtk`, installed by `.ci/run`) and hold the solver's values; the `--png`
+//! picture has the stated size and shows the humidity field where the particles are.
+
+mod common;
+
+use std::path::Path;
+
+use workbench::solver::Simulation;
+
+const SETS: [&str; 3] = ["geometry.dx_mm=2", "drying.t_end_days=5", "drying.alpha=6e-4"];
+const EVERY: usize = 5;
+
+fn args() -> Vec<String> {
+    let mut v: Vec<String> = SETS.iter().flat_map(|s| ["--set".to_string(), s.to_string()]).collect();
+    v.extend(["--every".into(), EVERY.to_string()]);
+    v
+}
+
+/// The same scene in-process, run to its end.
+fn finished_sim() -> Simulation {
+    let mut sim = Simulation::new(common::config("D1", &SETS)).unwrap();
+    while sim.step().unwrap().is_some() {}
+    sim
+}
+
+struct Csv {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Csv {
+    fn read(path: &Path) -> Csv {
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("{v}: {e}"))).collect())
+            .collect();
+        assert!(rows.iter().all(|r| r.len() == header.len()), "ragged CSV {}", path.display());
+        Csv { header, rows }
+    }
+    fn column(&self, name: &str) -> Vec<f64> {
+        let k = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
+        self.rows.iter().map(|r| r[k]).collect()
+    }
+}
+
+fn worst_difference(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn csv_and_vtk_exports_hold_the_solver_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let export = dir.path().join("export");
+    let out =
+        common::workbench().args(["--preset", "D1", "--quiet", "--export"]).arg(&export).args(args()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let sim = finished_sim();
+    let last = sim.step_count();
+    let mut expected_steps: Vec<u64> = (0..=last).filter(|s| s % EVERY as u64 == 0).collect();
+    if *expected_steps.last().unwrap() != last {
+        expected_steps.push(last);
+    }
+    for s in &expected_steps {
+        for ext in ["csv", "vtp"] {
+            assert!(export.join(format!("D1_step{s:06}.{ext}")).exists(), "step {s} has no .{ext}");
+        }
+    }
+
+    // The last CSV is the solver's final state.
+    let csv = Csv::read(&export.join(format!("D1_step{last:06}.csv")));
+    for c in [
+        "x_mm",
+        "y_mm",
+        "phase",
+        "humidity",
+        "damage",
+        "stress_xx_mpa",
+        "stress_yy_mpa",
+        "stress_xy_mpa",
+        "max_principal_mpa",
+    ] {
+        assert!(csv.header.iter().any(|h| h == c), "CSV lacks {c}: {:?}", csv.header);
+    }
+    let p = sim.particles();
+    assert_eq!(csv.rows.len(), p.n_real);
+    let x_mm: Vec<f64> = p.x[..p.n_real].iter().map(|x| x * 1e3).collect();
+    assert!(worst_difference(&csv.column("x_mm"), &x_mm) < 1e-9);
+    assert!(worst_difference(&csv.column("humidity"), sim.humidity()) < 1e-12, "CSV humidity is not the solver's");
+    let phases: Vec<f64> = sim.phases().iter().map(|&ph| ph as u8 as f64).collect();
+    assert_eq!(csv.column("phase"), phases);
+    let damage: Vec<f64> = sim.damage().unwrap().iter().map(|&d| d as f64).collect();
+    assert_eq!(csv.column("damage"), damage);
+    assert!(damage.iter().any(|&d| d > 0.5), "the scene was meant to crack");
+    let principal: Vec<f64> = sim.mechanics().unwrap().max_principal_stress().iter().map(|v| v * 1e-6).collect();
+    let scale = principal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(worst_difference(&csv.column("max_principal_mpa"), &principal) <= 1e-9 * scale.max(1.0));
+
+    // The VTK files, read by VTK itself: one per recorded step in the .pvd, in time order,
+    // each with the CSV's points and fields (stored as float32).
+    let script = format!(
+        r#"
+import json, os, xml.etree.ElementTree as ET
+import vtk
+from vtk.util.numpy_support import vtk_to_numpy
+root = ET.parse(os.path.join({dir:?}, "D1.pvd")).getroot()
+sets = root.find("Collection").findall("DataSet")
+out = {{"times": [float(d.get("timestep")) for d in sets], "files": [d.get("file") for d in sets]}}
+r = vtk.vtkXMLPolyDataReader()
+r.SetFileName(os.path.join({dir:?}, sets[-1].get("file")))
+r.Update()
+assert r.GetErrorCode() == 0
+poly = r.GetOutput()
+pd = poly.GetPointData()
+out["n_points"] = poly.GetNumberOfPoints()
+out["n_verts"] = poly.GetNumberOfVerts()
+out["points"] = vtk_to_numpy(poly.GetPoints().GetData())[:, :2].tolist()
+out["arrays"] = {{pd.GetArrayName(k): vtk_to_numpy(pd.GetArray(k)).tolist() for k in range(pd.GetNumberOfArrays())}}
+out["time_days"] = float(vtk_to_numpy(poly.GetFieldData().GetArray("TimeDays"))[0])
+print(json.dumps(out))
+"#,
+        dir = export.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let files: Vec<String> = serde_json::from_value(v["files"].clone()).unwrap();
+    let wanted: Vec<String> = expected_steps.iter().map(|s| format!("D1_step{s:06}.vtp")).collect();
+    assert_eq!(files, wanted);
+    let times: Vec<f64> = serde_json::from_value(v["times"].clone()).unwrap();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    let days = sim.time_s() / 86400.0;
+    assert!((times.last().unwrap() - days).abs() < 1e-9 && (v["time_days"].as_f64().unwrap() - days).abs() < 1e-9);
+    assert_eq!(v["n_points"].as_u64().unwrap() as usize, p.n_real);
+    assert_eq!(v["n_verts"].as_u64().unwrap() as usize, p.n_real);
+    let points: Vec<[f64; 2]> = serde_json::from_value(v["points"].clone()).unwrap();
+    let y_mm = csv.column("y_mm");
+    for (i, pt) in points.iter().enumerate() {
+        assert!((pt[0] - x_mm[i]).abs() < 1e-4 && (pt[1] - y_mm[i]).abs() < 1e-4, "point {i}");
+    }
+    for name in ["phase", "humidity", "damage", "stress_xx_mpa", "stress_yy_mpa", "stress_xy_mpa", "max_principal_mpa"]
+    {
+        let got: Vec<f64> =
+            serde_json::from_value(v["arrays"][name].clone()).unwrap_or_else(|_| panic!("VTK lacks {name}"));
+        let want = csv.column(name);
+        let tol = 1e-6 * want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        assert!(worst_difference(&got, &want) <= tol, "VTK {name} differs from the solver's values");
+    }
+}
+
+#[test]
+fn png_has_its_size_and_shows_the_humidity_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let png_path = dir.path().join("D1.png");
+    let out =
+        common::workbench().args(["--preset", "D1", "--quiet", "--png"]).arg(&png_path).args(args()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png_path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut rgb).unwrap();
+    assert_eq!((info.width as usize, info.height as usize), (workbench::picture::WIDTH, workbench::picture::HEIGHT));
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let pixel = |(x, y): (usize, usize)| {
+        let k = (y * info.width as usize + x) * 3;
+        [rgb[k], rgb[k + 1], rgb[k + 2]]
+    };
+
+    // Each particle's cell shows its humidity colour: the picture varies where the field does.
+    let sim = finished_sim();
+    let (hb, h0) = (sim.config().h_boundary, sim.config().h0);
+    let n = sim.particles().n_real;
+    let matching = (0..n)
+        .filter(|&i| {
+            let c = workbench::colormap::humidity_color(sim.humidity()[i], hb, h0);
+            pixel(workbench::picture::humidity_pixel(&sim, i)) == [c[0], c[1], c[2]]
+        })
+        .count();
+    assert!(matching as f64 > 0.95 * n as f64, "only {matching} of {n} particles show their humidity colour");
+    let (wettest, driest) = (0..n).fold((0, 0), |(w, d), i| {
+        let h = sim.humidity();
+        (if h[i] > h[w] { i } else { w }, if h[i] < h[d] { i } else { d })
+    });
+    assert!(sim.humidity()[wettest] - sim.humidity()[driest] > 0.2);
+    let (a, b) = (
+        pixel(workbench::picture::humidity_pixel(&sim, wettest)),
+        pixel(workbench::picture::humidity_pixel(&sim, driest)),
+    );
+    let distance: i32 = a.iter().zip(&b).map(|(x, y)| (*x as i32 - *y as i32).abs()).sum();
+    assert!(distance > 100, "wet {a:?} and dry {b:?} look alike");
+    // Not blank: many distinct colours overall, and failed particles drawn in the crack panel.
+    let distinct: std::collections::BTreeSet<[u8; 3]> = rgb.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    assert!(distinct.len() > 50, "{} colours", distinct.len());
+    assert!(rgb.chunks(3).any(|c| c == [210, 30, 30]), "no failed particle is drawn");
+}
