@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod app;
+pub mod batch;
 pub mod canvas;
 pub mod colormap;
 pub mod export;
@@ -17,5 +18,6 @@ pub mod progress;
 pub mod recording;
 pub mod run;
 pub mod solver;
+pub mod study;
 pub mod summary;
 pub mod watch;

@@ -81,6 +81,49 @@ enum Command {
     },
     /// List every preset key with its allowed values, default and meaning.
     Keys,
+    /// Measure error against wall time over the numerical settings (SPEC §10), and the crack
+    /// metrics of D1 against resolution and seed; writes study.csv, cracks.csv, study.md and
+    /// study.png.
+    Study {
+        /// The small sweep (under 2 minutes) instead of the full one (under 30).
+        #[arg(long)]
+        quick: bool,
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "recordings/study")]
+        out: PathBuf,
+        /// Resolutions (mm) of the crack part, e.g. --crack-dx 1,0.5,0.25.
+        #[arg(long, value_name = "DX,...", value_delimiter = ',')]
+        crack_dx: Option<Vec<f64>>,
+        /// Seeds per resolution in the crack part.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        seeds: Option<u32>,
+        /// Replace earlier study outputs.
+        #[arg(long)]
+        force: bool,
+        #[arg(long, value_name = "DIR")]
+        presets_dir: Option<PathBuf>,
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run all 16 schemes (A1–D4): a recording, summary and picture each, and run-all.md.
+    RunAll {
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "recordings/all")]
+        out: PathBuf,
+        /// Only these schemes, e.g. --only A1,D4.
+        #[arg(long, value_name = "NAME,...", value_delimiter = ',')]
+        only: Vec<String>,
+        /// Override a preset key in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Replace earlier outputs.
+        #[arg(long)]
+        force: bool,
+        #[arg(long, value_name = "DIR")]
+        presets_dir: Option<PathBuf>,
+        #[arg(long, short)]
+        quiet: bool,
+    },
 }
 
 /// `presets/` in the working directory, else the one shipped beside the sources.
@@ -180,6 +223,38 @@ fn main() -> ExitCode {
                 println!("{key:<38} {help}\n{:<38} allowed: {allowed}; default: {default}", "");
             }
             Ok(RunStatus::Completed)
+        }
+        Some(Command::Study { quick, out, crack_dx, seeds, force, presets_dir: dir, quiet }) => {
+            let options = workbench::study::StudyOptions {
+                quick,
+                presets_dir: presets_dir(dir),
+                out_dir: out,
+                force,
+                crack_dx_mm: crack_dx,
+                seeds,
+                quiet,
+            };
+            workbench::study::run(&options).map(|_| RunStatus::Completed)
+        }
+        Some(Command::RunAll { out, only, set, force, presets_dir: dir, quiet }) => {
+            let overrides = set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>();
+            overrides.map_err(anyhow::Error::from).and_then(|overrides| {
+                let request = workbench::batch::BatchRequest {
+                    presets_dir: presets_dir(dir),
+                    out_dir: out,
+                    overrides,
+                    only,
+                    force,
+                    quiet,
+                };
+                let results = workbench::batch::run_all(&request, &|| stop.load(Ordering::SeqCst))?;
+                let interrupted = results.iter().any(|(_, o)| o.status == RunStatus::Interrupted);
+                Ok(if interrupted || stop.load(Ordering::SeqCst) {
+                    RunStatus::Interrupted
+                } else {
+                    RunStatus::Completed
+                })
+            })
         }
         None if cli.run.watch => run_watch(&cli.run, stop.clone()).map(|_| RunStatus::Completed),
         None => run_once(&cli.run, &stop),

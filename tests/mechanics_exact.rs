@@ -8,9 +8,10 @@
 
 mod common;
 
-use workbench::solver::exact::{DiskDrying, RadialStress};
+use workbench::solver::exact::DiskDrying;
 use workbench::solver::mechanics::{Mechanics, MechanicsOptions, MechanicsSolverKind};
 use workbench::solver::Simulation;
+use workbench::study::{radial_drying_errors, StressErrors};
 
 fn options(solver: MechanicsSolverKind) -> MechanicsOptions {
     let mut o = common::config("baseline", &[]).mechanics;
@@ -80,74 +81,25 @@ fn free_shrinkage_contracts_without_stress() {
     }
 }
 
-#[derive(Debug)]
-struct StressErrors {
-    /// Largest ring-average error of σ_θ and σ_r beyond the two outermost rows (of σ_θ(R)).
-    profile: f64,
-    /// Ring-average hoop stress of the outermost row, relative to the exact value there.
-    surface_hoop: f64,
-    /// Largest pointwise error deeper than 2 mm (of σ_θ(R)).
-    pointwise_deep: f64,
-    /// RMS pointwise error beyond the two outermost rows (of σ_θ(R)).
-    rms: f64,
-}
-
 fn radial_drying(dx_mm: f64, solver: MechanicsSolverKind) -> StressErrors {
     let (sim, mut m) = homogeneous(dx_mm, solver);
     let c = sim.config();
     let tau = 0.02;
     let exact_h = DiskDrying::new(c.h0, c.h_boundary, 1e-3);
     let p = sim.particles();
-    let r_disk = p.radius;
-    let h: Vec<f64> = (0..p.n_real).map(|i| exact_h.humidity(p.radius_of(i) / r_disk, tau)).collect();
+    let h: Vec<f64> = (0..p.n_real).map(|i| exact_h.humidity(p.radius_of(i) / p.radius, tau)).collect();
     m.set_humidity(&h, c.h0);
     let report = m.solve();
     assert!(report.converged, "{report:?}");
-    let mat = c.materials.mortar;
-    let alpha = c.alpha;
-    let exact = RadialStress::new(r_disk, mat.youngs_modulus_pa, mat.poisson_ratio, |r| {
-        -alpha * (c.h0 - exact_h.humidity(r / r_disk, tau))
-    });
-    let scale = exact.stress(r_disk).1;
-    let rows = (r_disk / p.dx).ceil() as usize + 1;
-    // Per row: Σ σ_r, Σ σ_θ, Σ exact σ_r, Σ exact σ_θ, count.
-    let mut ring = vec![[0.0f64; 5]; rows];
-    let (mut deep, mut sq, mut count) = (0.0f64, 0.0, 0.0);
-    for i in 0..p.n_real {
-        let r = p.radius_of(i);
-        let s = m.stress()[i];
-        let (cos, sin) = if r > 0.0 { (p.x[i] / r, p.y[i] / r) } else { (1.0, 0.0) };
-        let sr = s[0] * cos * cos + s[1] * sin * sin + 2.0 * s[2] * sin * cos;
-        let st = s[0] * sin * sin + s[1] * cos * cos - 2.0 * s[2] * sin * cos;
-        let (er, et) = exact.stress(r);
-        let row = ((r_disk - r) / p.dx).floor() as usize;
-        for (k, v) in [sr, st, er, et, 1.0].into_iter().enumerate() {
-            ring[row][k] += v;
-        }
-        let err = (st - et).abs().max((sr - er).abs()) / scale;
-        if r < r_disk - 2e-3 {
-            deep = deep.max(err);
-        }
-        if row >= 2 {
-            sq += ((st - et).powi(2) + (sr - er).powi(2)) / (scale * scale);
-            count += 2.0;
-        }
-    }
-    let profile = ring[2..]
-        .iter()
-        .filter(|v| v[4] > 0.0)
-        .map(|v| ((v[1] - v[3]).abs().max((v[0] - v[2]).abs())) / v[4] / scale)
-        .fold(0.0, f64::max);
-    let surface_hoop = (ring[0][1] - ring[0][3]) / ring[0][3];
-    let e = StressErrors { profile, surface_hoop, pointwise_deep: deep, rms: (sq / count).sqrt() };
+    let e = radial_drying_errors(&sim, &m, &exact_h, tau);
     println!(
-        "{solver:?} dx = {dx_mm} mm ({} iterations): profile error {:.2} %, outer-row hoop {:+.2} %, pointwise beyond 2 mm {:.2} %, RMS {:.2} % (of σ_θ(R) = {:.3} MPa)",
+        "{solver:?} dx = {dx_mm} mm ({} iterations): profile error {:.2} %, outer-row hoop {:+.2} %, centre {:.2} %, pointwise beyond 2 mm {:.2} %, RMS {:.2} % (of σ_θ(R))",
         report.iterations,
         e.profile * 100.0,
         e.surface_hoop * 100.0,
+        e.centre * 100.0,
         e.pointwise_deep * 100.0,
         e.rms * 100.0,
-        scale / 1e6
     );
     e
 }
@@ -160,6 +112,7 @@ fn radial_drying_matches_timoshenko() {
         assert!(e.profile < 0.05, "{e:?}");
         assert!(e.surface_hoop.abs() < 0.10, "{e:?}");
         assert!(e.pointwise_deep < 0.05, "{e:?}");
+        assert!(e.centre < 0.02, "{e:?}");
     }
     assert!(fine.rms < coarse.rms, "{coarse:?} → {fine:?}");
     assert!(fine.pointwise_deep < coarse.pointwise_deep, "{coarse:?} → {fine:?}");

@@ -45,6 +45,18 @@ print(json.dumps({{"steps": [r[0] for r in rows], "humidity": [r[1] for r in row
     serde_json::from_str(&common::python(&script)).unwrap()
 }
 
+/// A small D1 run saved to `saved` and streamed to a viewer on `port`.
+fn save_and_connect(saved: &Path, port: u16) -> std::process::Output {
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    common::workbench()
+        .args(["--preset", "D1", "--quiet", "--save"])
+        .arg(saved)
+        .args(["--connect", &url])
+        .args(SMALL)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn save_and_connect_both_receive_the_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -60,14 +72,7 @@ fn save_and_connect_both_receive_the_run() {
         .unwrap();
     wait_until_listening(port);
     let saved = dir.path().join("saved.rrd");
-    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
-    let out = common::workbench()
-        .args(["--preset", "D1", "--quiet", "--save"])
-        .arg(&saved)
-        .args(["--connect", &url])
-        .args(SMALL)
-        .output()
-        .unwrap();
+    let out = save_and_connect(&saved, port);
     // Let the listener write out what it got, then stop it as a user would.
     std::thread::sleep(Duration::from_millis(1500));
     std::process::Command::new("kill").args(["-INT", &listener.id().to_string()]).status().unwrap();
@@ -98,14 +103,7 @@ fn save_and_connect_both_receive_the_run() {
 fn no_viewer_listening_is_a_warning_and_the_file_is_complete() {
     let dir = tempfile::tempdir().unwrap();
     let saved = dir.path().join("alone.rrd");
-    let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
-    let out = common::workbench()
-        .args(["--preset", "D1", "--quiet", "--save"])
-        .arg(&saved)
-        .args(["--connect", &url])
-        .args(SMALL)
-        .output()
-        .unwrap();
+    let out = save_and_connect(&saved, free_port());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("warning: no viewer is listening"), "{stderr}");

@@ -1,74 +1,184 @@
-//! Hard cases stay numerically stable (issue 3): large aggregates, high shrinkage, very high
-//! shrinkage. Each runs the whole 28 days with no NaN or infinity, every equilibrium converged
-//! or reported as a warning, displacements bounded, humidity within [h_b, h0].
+//! Hard cases stay numerically stable (issue 5). Each runs with the invariants of
+//! `common::run_checked` asserted after every step: nothing NaN or infinite, humidity within
+//! [h_b, h0], total moisture never rising, every equilibrium reaching its tolerance, intact
+//! displacements bounded by dx.
 //!
-//! They run at dx = 1 mm (7,845 particles) to fit CI: at the default 0.5 mm, C4 alone needs
+//! Most run at dx = 1 mm (7,845 particles) to fit CI: at the default 0.5 mm C4 alone needs
 //! ~1,200 equilibria and ten minutes (measured; it passes). D1 at full resolution is checked in
 //! `tests/cracking.rs`.
 
 mod common;
 
+use workbench::solver::mechanics::{Mechanics, MechanicsSolverKind};
 use workbench::solver::Simulation;
-
-/// Runs a scene to the end, checking the invariants after every step; returns the simulation.
-pub fn run_checked(preset: &str, sets: &[&str]) -> Simulation {
-    let mut sim = Simulation::new(common::config(preset, sets)).unwrap();
-    let (hb, h0) = (sim.config().h_boundary, sim.config().h0);
-    let dx = sim.config().dx_m;
-    let mut unconverged = 0;
-    let mut worst_u = 0.0f64;
-    while let Some(report) = sim.step().unwrap() {
-        let m = sim.metrics();
-        assert!(m.min_humidity >= hb - 1e-8 && m.max_humidity <= h0 + 1e-8, "{preset}: humidity left [h_b, h0]");
-        let mech = sim.mechanics().unwrap();
-        for (k, s) in mech.stress().iter().enumerate() {
-            assert!(s.iter().all(|v| v.is_finite()), "{preset}: stress of {k} not finite");
-        }
-        for (u, ok) in mech.displacement().iter().zip(mech.intact()) {
-            assert!(u[0].is_finite() && u[1].is_finite());
-            if *ok {
-                worst_u = worst_u.max((u[0] * u[0] + u[1] * u[1]).sqrt());
-            }
-        }
-        unconverged += report.equilibria.iter().filter(|e| !e.converged).count();
-    }
-    // Every unconverged solve was reported.
-    let reported = sim.warnings().iter().filter(|w| w.contains("not reached")).count();
-    assert_eq!(reported, unconverged, "{preset}: {:?}", sim.warnings());
-    println!(
-        "{preset} {}: {} steps, {} solves ({} unconverged, all reported), largest displacement {:.2} µm = {:.3} dx, {} failed",
-        sets.join(" "),
-        sim.step_count(),
-        sim.counts().mechanics_solves,
-        unconverged,
-        worst_u * 1e6,
-        worst_u / dx,
-        sim.mechanics().unwrap().intact().iter().filter(|ok| !**ok).count()
-    );
-    assert!(worst_u < dx, "{preset}: displacement {worst_u} m is not below dx");
-    sim
-}
 
 const COARSE: &str = "geometry.dx_mm=1";
 
-#[test]
-fn large_aggregates_b4() {
-    run_checked("B4", &[COARSE]);
-}
-
-#[test]
-fn high_shrinkage_c4() {
-    run_checked("C4", &[COARSE]);
+fn hard(preset: &str, sets: &[&str]) -> common::RunChecks {
+    let label = format!("{preset} {}", sets.join(" "));
+    common::run_checked(common::config(preset, sets), &label, false, 0.0).1
 }
 
 #[test]
 fn very_high_shrinkage() {
-    run_checked("baseline", &[COARSE, "drying.alpha=1e-3"]);
+    let c = hard("baseline", &[COARSE, "drying.alpha=1e-3"]);
+    assert!(c.failed > 0);
+}
+
+#[test]
+fn high_shrinkage_c4() {
+    hard("C4", &[COARSE]);
+}
+
+#[test]
+fn large_aggregates_b4_at_forty_percent() {
+    hard("B4", &[COARSE, "aggregates.pa=0.4"]);
+}
+
+#[test]
+fn soft_itz_against_stiff_aggregate() {
+    // 72 GPa aggregate against a 5 GPa ITZ: a stiffness contrast of 14.
+    hard("baseline", &[COARSE, "materials.itz.e_gpa=5", "materials.aggregate.e_gpa=72"]);
+}
+
+#[test]
+fn coarse_and_fine_spacing() {
+    hard("baseline", &["geometry.dx_mm=2"]);
+    // 125,629 particles, the first day (the steepest gradients), with the shrinkage stress but
+    // not the failure rounds: with cracking the first six hours alone take ~400 equilibria and
+    // seven minutes here (measured, stable; see the README's scaling table).
+    hard("baseline", &["geometry.dx_mm=0.25", "drying.t_end_days=1", "effects=[\"diffusion\", \"shrinkage\"]"]);
+}
+
+#[test]
+fn wide_kernel() {
+    // h = 2 dx: the mechanics' coarse blocks must widen with the kernel's reach.
+    hard("baseline", &[COARSE, "geometry.h_over_dx=2.0", "drying.t_end_days=7"]);
+}
+
+/// Dh = 10⁻⁸ m²/s (25 times the baseline): the disk dries in days.
+#[test]
+fn fast_diffusion_explicit_at_0_9_of_the_bound() {
+    // Unset `numerics.dt_s` with the explicit integrator means 0.9 of the stability bound.
+    let sets =
+        ["geometry.dx_mm=2", "drying.dh_m2_per_s=1e-8", "numerics.integrator=explicit_euler", "drying.t_end_days=3"];
+    let config = common::config("baseline", &sets);
+    let mut probe = Simulation::new(config.clone()).unwrap();
+    let bound = probe.explicit_bound_s().unwrap();
+    probe.step().unwrap();
+    assert!((probe.time_s() - 0.9 * bound).abs() < 1e-9 * bound, "the explicit step is not 0.9 of the bound");
+    let c = common::run_checked(config, "Dh 1e-8 explicit", false, 0.0).1;
+    assert!(c.steps > 100);
+}
+
+#[test]
+fn fast_diffusion_implicit_at_one_day_steps() {
+    hard("baseline", &[COARSE, "drying.dh_m2_per_s=1e-8", "numerics.dt_s=86400", "numerics.integrator=implicit_euler"]);
+}
+
+/// Crank–Nicolson at the same one-day steps (D·Δt/R² = 0.35) is stable but not monotone: its
+/// amplification factor tends to −1 for the stiff modes, so the humidity near the surface
+/// undershoots h_b by a little and the oscillation decays. Measured, bounded, and documented:
+/// for steps far beyond the explicit bound pick `implicit_euler` (which keeps the maximum
+/// principle exactly, above).
+#[test]
+fn crank_nicolson_at_one_day_steps_is_stable_but_undershoots_slightly() {
+    let sets = [COARSE, "drying.dh_m2_per_s=1e-8", "numerics.dt_s=86400", "effects=[\"diffusion\"]"];
+    let mut sim = Simulation::new(common::config("baseline", &sets)).unwrap();
+    let (hb, h0) = (sim.config().h_boundary, sim.config().h0);
+    let mut worst = 0.0f64;
+    let mut last = f64::INFINITY;
+    while sim.step().unwrap().is_some() {
+        let m = sim.metrics();
+        assert!(sim.humidity().iter().all(|h| h.is_finite()));
+        assert!(m.max_humidity <= h0 + 1e-9);
+        worst = worst.max((hb - m.min_humidity) / (h0 - hb));
+        last = (hb - m.min_humidity) / (h0 - hb);
+    }
+    println!(
+        "Crank–Nicolson, 1-day steps: worst undershoot {:.3} % of h0 − h_b, at the end {:.2e}",
+        worst * 100.0,
+        last
+    );
+    assert!(worst < 0.01, "undershoot {worst}");
+    assert!(last < 0.1 * worst, "the oscillation did not decay: {last} at the end, {worst} at worst");
+}
+
+#[test]
+fn an_explicit_step_above_the_bound_is_refused_naming_it() {
+    let sets = ["geometry.dx_mm=2", "drying.dh_m2_per_s=1e-8", "numerics.integrator=explicit_euler"];
+    let mut probe = Simulation::new(common::config("baseline", &sets)).unwrap();
+    let bound = probe.explicit_bound_s().unwrap();
+    let too_big = format!("numerics.dt_s={}", 1.05 * bound);
+    let mut all = sets.to_vec();
+    all.push(&too_big);
+    let message = match Simulation::new(common::config("baseline", &all)) {
+        Err(e) => e.to_string(),
+        Ok(mut sim) => sim.step().expect_err("a step above the bound must be refused").to_string(),
+    };
+    assert!(
+        message.contains("bound") && message.contains(&format!("{:.3}", bound).chars().take(4).collect::<String>()),
+        "{message}"
+    );
+}
+
+#[test]
+fn ten_thousand_steps() {
+    // One-minute steps for a week: 10,080 steps.
+    let c = hard("baseline", &["geometry.dx_mm=2", "numerics.dt_s=60", "drying.t_end_days=7"]);
+    assert!(c.steps >= 10_000, "{} steps", c.steps);
+}
+
+/// A disk in which a third of the particles have failed (every third, so the rest is cut into
+/// slivers and fragments) still comes to equilibrium, with finite, bounded displacements.
+#[test]
+fn a_third_of_the_disk_failed() {
+    let sim = Simulation::new(common::config("baseline", &[COARSE, "effects=[\"diffusion\"]"])).unwrap();
+    let c = sim.config();
+    for solver in [MechanicsSolverKind::TotalLagrangianCg, MechanicsSolverKind::DynamicRelaxation] {
+        let mut options = c.mechanics;
+        options.solver = solver;
+        let mut m = Mechanics::new(
+            sim.particles(),
+            sim.neighbours(),
+            sim.kernel(),
+            sim.phases(),
+            &c.materials,
+            c.alpha,
+            options,
+        );
+        let n = sim.particles().n_real;
+        let failed: Vec<usize> = (0..n).filter(|i| i % 3 == 0).collect();
+        m.fail(&failed);
+        // Strong, uneven drying: the outer half at the boundary humidity.
+        let h: Vec<f64> = (0..n)
+            .map(|i| if sim.particles().radius_of(i) > 0.5 * sim.particles().radius { c.h_boundary } else { c.h0 })
+            .collect();
+        m.set_humidity(&h, c.h0);
+        let r = m.solve();
+        assert!(r.converged, "{solver:?}: {r:?}");
+        let worst = m
+            .displacement()
+            .iter()
+            .zip(m.intact())
+            .filter(|(_, ok)| **ok)
+            .map(|(u, _)| u[0].hypot(u[1]))
+            .fold(0.0, f64::max);
+        assert!(m.stress().iter().flatten().all(|v| v.is_finite()), "{solver:?}: stress not finite");
+        assert!(worst.is_finite() && worst < c.dx_m, "{solver:?}: displacement {worst}");
+        println!("{solver:?}: third failed: {} iterations, largest displacement {:.2} µm", r.iterations, worst * 1e6);
+    }
 }
 
 /// The seed's formulation on a hard case: it, too, stays finite and reports what it does not
 /// converge.
 #[test]
 fn seeds_formulation_on_large_aggregates() {
-    run_checked("B4", &["geometry.dx_mm=2", "mechanics.solver=dynamic_relaxation"]);
+    let label = "B4 dynamic relaxation";
+    common::run_checked(
+        common::config("B4", &["geometry.dx_mm=2", "mechanics.solver=dynamic_relaxation"]),
+        label,
+        true,
+        0.0,
+    );
 }

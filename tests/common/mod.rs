@@ -33,15 +33,7 @@ pub fn schemes() -> Vec<String> {
 
 /// Relative L2 error of (h − h_b) against the exact disk solution at Fourier number τ.
 pub fn relative_l2_error(sim: &Simulation, exact: &DiskDrying, tau: f64) -> f64 {
-    let p = sim.particles();
-    let hb = sim.config().h_boundary;
-    let (mut num, mut den) = (0.0, 0.0);
-    for (i, h) in sim.humidity().iter().enumerate() {
-        let e = exact.humidity(p.radius_of(i) / p.radius, tau) - hb;
-        num += (h - hb - e).powi(2);
-        den += e * e;
-    }
-    (num / den).sqrt()
+    workbench::study::humidity_l2_error(sim, exact, tau)
 }
 
 /// The workbench binary.
@@ -172,7 +164,11 @@ pub fn run_checked(
     }
     let reported = sim.warnings().iter().filter(|w| w.contains("not reached")).count();
     assert_eq!(reported, checks.unconverged, "{label}: every unconverged solve is reported: {:?}", sim.warnings());
-    assert!(checks.largest_displacement_m < dx, "{label}: displacement {} m is not below dx", checks.largest_displacement_m);
+    assert!(
+        checks.largest_displacement_m < dx,
+        "{label}: displacement {} m is not below dx",
+        checks.largest_displacement_m
+    );
     checks.steps = sim.step_count();
     checks.solves = sim.counts().mechanics_solves;
     checks.failed = sim.mechanics().map_or(0, |m| m.intact().iter().filter(|ok| !**ok).count());

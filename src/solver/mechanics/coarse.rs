@@ -36,11 +36,15 @@ pub(super) struct Coarse {
 const MODES: usize = 3;
 
 impl Coarse {
-    /// Blocks of `side` × `side` lattice spacings (at least 6, so that K of one block reaches
-    /// only its neighbours).
+    /// Blocks of `side` × `side` lattice spacings, at least as wide as the reach of K (twice
+    /// the kernel support: i couples to j through their common neighbours), so that K of one
+    /// block reaches only its 3×3 neighbourhood — which the colouring and the band assume.
+    /// (At the default h = 1.3 dx the reach is 5.2 dx; at h = 2 dx it is 8 dx.)
     pub(super) fn new(topo: &Topology, side: usize) -> Self {
         debug_assert_eq!(MODES, 3, "correct() spells out the three rigid modes");
-        let h = side.max(6) as f64 * topo.dx;
+        let support = topo.sep.iter().map(|s| s[0].hypot(s[1])).fold(0.0, f64::max);
+        let reach = (2.0 * support / topo.dx - 1e-9).ceil() as usize;
+        let h = side.max(reach).max(6) as f64 * topo.dx;
         // Blocks numbered row by row of the block grid, so that coupled blocks (3×3
         // neighbourhoods) have nearby numbers and the coarse matrix is banded.
         let key_of = |p: &[f64; 2]| [(p[0] / h).floor() as i64, (p[1] / h).floor() as i64];
@@ -241,12 +245,14 @@ fn band_solve(l: &[f64], n: usize, bw: usize, mut b: Vec<f64>) -> Vec<f64> {
         }
         b[i] = s / l[i * w];
     }
+    // Lᵀ x = y by columns of Lᵀ (rows of L), so the factor is read contiguously.
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..(i + bw + 1).min(n) {
-            s -= l[k * w + (k - i)] * b[k];
+        b[i] /= l[i * w];
+        let xi = b[i];
+        let row = &l[i * w..(i + 1) * w];
+        for k in i.saturating_sub(bw)..i {
+            b[k] -= row[i - k] * xi;
         }
-        b[i] = s / l[i * w];
     }
     b
 }

@@ -44,12 +44,19 @@ pub(super) struct TotalLagrangian {
     c_hg: Vec<f64>,
     /// Per particle: Σ_j V_j ∇_i W_ij over active pairs (uncorrected).
     gsum: Vec<[f64; 2]>,
+    /// Per particle: Σ_j (W_ij / r_ij²) x_ij ⊗ x_ij over active pairs, as [xx, xy, yy]; with it
+    /// the hourglass moment Q_i comes out of the same neighbour loop as H_i.
+    wxx: Vec<[f64; 3]>,
+    /// Per particle: Σ_j (W_ij / r_ij²) x_ij over active pairs (zero on a full stencil).
+    wx: Vec<[f64; 2]>,
     /// Per particle: the spring of an inactive particle (0 when active).
     spring: Vec<f64>,
     /// Per particle: the 2×2 diagonal block of K, [xx, xy, yy].
     pub(super) diag: Vec<[f64; 3]>,
     /// Per particle: has a gradient and carries stress.
     pub(super) active: Vec<bool>,
+    /// Reused per-particle buffer of [`Self::apply`].
+    scratch: std::sync::Mutex<Vec<([f64; 4], [f64; 4])>>,
 }
 
 impl TotalLagrangian {
@@ -64,9 +71,12 @@ impl TotalLagrangian {
             l: vec![[0.0; 4]; n],
             c_hg: vec![0.0; n],
             gsum: vec![[0.0; 2]; n],
+            wxx: vec![[0.0; 3]; n],
+            wx: vec![[0.0; 2]; n],
             spring: vec![0.0; n],
             diag: vec![[0.0; 3]; n],
             active: vec![false; n],
+            scratch: std::sync::Mutex::new(Vec::new()),
         };
         op.rebuild(topo, &vec![true; n], None);
         op
@@ -103,8 +113,8 @@ impl TotalLagrangian {
         );
         drop((pg_rows, pw_rows));
         // Per-particle correction matrices and hourglass factors.
-        // Per touched particle: (index, L, hourglass factor, Σ V∇W, active).
-        type Row = (usize, [f64; 4], f64, [f64; 2], bool);
+        // Per touched particle: (index, L, hourglass factor, Σ V∇W, Σ w x⊗x, Σ w x, active).
+        type Row = (usize, [f64; 4], f64, [f64; 2], [f64; 3], [f64; 2], bool);
         let rows: Vec<Row> = (0..n)
             .into_par_iter()
             .with_min_len(256)
@@ -113,6 +123,7 @@ impl TotalLagrangian {
                 let range = topo.offsets[i]..topo.offsets[i + 1];
                 let (mut m, mut wsum, mut count) = ([0.0f64; 4], 0.0, 0);
                 let mut gs = [0.0f64; 2];
+                let (mut wxx, mut wx) = ([0.0f64; 3], [0.0f64; 2]);
                 for p in range.clone() {
                     let g = self.pg[p];
                     if g == [0.0; 2] {
@@ -121,6 +132,12 @@ impl TotalLagrangian {
                     let (gx, gy) = (g[0] as f64, g[1] as f64);
                     let x = self.px[p];
                     let (xx, xy) = (x[0] as f64, x[1] as f64);
+                    let w = self.pw[p] as f64;
+                    wxx[0] += w * xx * xx;
+                    wxx[1] += w * xx * xy;
+                    wxx[2] += w * xy * xy;
+                    wx[0] += w * xx;
+                    wx[1] += w * xy;
                     m[0] += gx * xx;
                     m[1] += gx * xy;
                     m[2] += gy * xx;
@@ -134,20 +151,22 @@ impl TotalLagrangian {
                 let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
                 let lambda_min = 0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt();
                 if !intact[i] || count < 3 || lambda_min < MIN_MOMENT || det.abs() < 1e-12 {
-                    return (i, [0.0; 4], 0.0, [0.0; 2], false);
+                    return (i, [0.0; 4], 0.0, [0.0; 2], [0.0; 3], [0.0; 2], false);
                 }
                 let l = [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det];
                 let gsum = gs;
                 // w_ij = γ V E_i (V W_ij / Σ_j V W_ij) / r_ij²: per particle, the penalty has the
                 // scale of the elastic energy density E (δ/r)² whatever the neighbour count.
                 let c = self.hourglass * topo.volume * topo.youngs[i] * topo.volume / wsum;
-                (i, l, c, gsum, true)
+                (i, l, c, gsum, wxx, wx, true)
             })
             .collect();
-        for (i, l, c, gsum, active) in rows {
+        for (i, l, c, gsum, wxx, wx, active) in rows {
             self.l[i] = l;
             self.c_hg[i] = c;
             self.gsum[i] = gsum;
+            self.wxx[i] = wxx;
+            self.wx[i] = wx;
             self.active[i] = active;
             self.spring[i] =
                 if active { 0.0 } else { INACTIVE_SPRING * topo.youngs[i] * topo.volume / (topo.dx * topo.dx) };
@@ -197,57 +216,17 @@ impl TotalLagrangian {
         out: &mut [[f64; 2]],
     ) {
         let n = topo.n;
-        let v = topo.volume;
         // Pass 1, per particle: H_i, σ_i, Q_i = Σ_j w_ij δ_ij ⊗ x_ij, and from them
         // T_i L_i with T_i = V σ_i − Q_i (the "stress" of the force pass).
-        let per: Vec<([f64; 4], [f64; 4])> = (0..n)
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .map(|i| {
-                if !self.active[i] {
-                    return ([0.0; 4], [0.0; 4]);
-                }
-                let h = self.gradient_of(topo, u, i);
-                let mut t = if elastic {
-                    let s = stress(mat, i, h, shrinkage);
-                    [v * s[0], v * s[2], v * s[2], v * s[1]]
-                } else {
-                    [0.0; 4]
-                };
-                let c = self.c_hg[i];
-                if c != 0.0 {
-                    let ui = u[i];
-                    let mut q = [0.0f64; 4];
-                    for p in topo.offsets[i]..topo.offsets[i + 1] {
-                        let w = self.pw[p] as f64;
-                        if w == 0.0 {
-                            continue;
-                        }
-                        let x = self.px[p];
-                        let (xx, xy) = (x[0] as f64, x[1] as f64);
-                        let uj = u[topo.nbrs[p] as usize];
-                        let dx = uj[0] - ui[0] - (h[0] * xx + h[1] * xy);
-                        let dy = uj[1] - ui[1] - (h[2] * xx + h[3] * xy);
-                        q[0] += w * dx * xx;
-                        q[1] += w * dx * xy;
-                        q[2] += w * dy * xx;
-                        q[3] += w * dy * xy;
-                    }
-                    for k in 0..4 {
-                        t[k] -= c * q[k];
-                    }
-                }
-                let l = self.l[i];
-                // T L (2×2 product, row-major).
-                let tl = [
-                    t[0] * l[0] + t[1] * l[2],
-                    t[0] * l[1] + t[1] * l[3],
-                    t[2] * l[0] + t[3] * l[2],
-                    t[2] * l[1] + t[3] * l[3],
-                ];
-                (h, tl)
-            })
-            .collect();
+        // The per-particle buffer is reused between calls: a fresh allocation of this size each
+        // iteration costs page faults that showed as a third of the run time on small disks.
+        let mut per = self.scratch.lock().expect("not poisoned");
+        per.resize(n, ([0.0; 4], [0.0; 4]));
+        per.par_iter_mut().with_min_len(CHUNK).enumerate().for_each(|(i, slot)| {
+            *slot = self.particle_terms(topo, mat, u, i, shrinkage, elastic);
+        });
+        let per = &*per;
+
         // Pass 2, per particle k:
         //   ∂Π/∂u_k = Σ_j [T_j g_jk + w_jk δ_jk] − T_k Σ_j g_kj − Σ_j w_kj δ_kj,
         // with g_jk = −L_j V_k ∇_k W_kj (the reverse pair) and x_jk = −x_kj.
@@ -257,12 +236,13 @@ impl TotalLagrangian {
             let ck = self.c_hg[k];
             let mut acc = [0.0f64; 2];
             let mut hg = [0.0f64; 2];
+            // Σ_j [w_jk δ_jk − w_kj δ_kj] with w_jk δ_jk = c_j ω (u_k − u_j + H_j x_kj) and
+            // w_kj δ_kj = c_k ω (u_j − u_k − H_k x_kj): per pair ω [(c_j + c_k)(u_k − u_j) +
+            // c_j H_j x_kj], plus c_k H_k Σ_j ω x_kj once per particle. Inactive pairs have
+            // ω = 0 and a zero gradient, so they add nothing and need no branch.
             for p in topo.offsets[k]..topo.offsets[k + 1] {
                 let g = self.pg[p];
                 let w = self.pw[p] as f64;
-                if w == 0.0 {
-                    continue;
-                }
                 let j = topo.nbrs[p] as usize;
                 let (gx, gy) = (g[0] as f64, g[1] as f64);
                 let (hj, tlj) = per[j];
@@ -272,13 +252,14 @@ impl TotalLagrangian {
                 let x = self.px[p];
                 let (xx, xy) = (x[0] as f64, x[1] as f64);
                 let uj = u[j];
-                let cj = self.c_hg[j];
-                // w_jk δ_jk = c_j ω (u_k − u_j + H_j x_kj), w_kj δ_kj = c_k ω (u_j − u_k − H_k x_kj).
-                let djk = [uk[0] - uj[0] + (hj[0] * xx + hj[1] * xy), uk[1] - uj[1] + (hj[2] * xx + hj[3] * xy)];
-                let dkj = [uj[0] - uk[0] - (hk[0] * xx + hk[1] * xy), uj[1] - uk[1] - (hk[2] * xx + hk[3] * xy)];
-                hg[0] += w * (cj * djk[0] - ck * dkj[0]);
-                hg[1] += w * (cj * djk[1] - ck * dkj[1]);
+                let wc = w * (self.c_hg[j] + ck);
+                let wj = w * self.c_hg[j];
+                hg[0] += wc * (uk[0] - uj[0]) + wj * (hj[0] * xx + hj[1] * xy);
+                hg[1] += wc * (uk[1] - uj[1]) + wj * (hj[2] * xx + hj[3] * xy);
             }
+            let wx = self.wx[k];
+            hg[0] += ck * (hk[0] * wx[0] + hk[1] * wx[1]);
+            hg[1] += ck * (hk[2] * wx[0] + hk[3] * wx[1]);
             // −T_k Σ_j g_kj = −(T_k L_k) Σ_j V_j ∇_k W_kj.
             let gs = self.gsum[k];
             acc[0] -= tlk[0] * gs[0] + tlk[1] * gs[1];
@@ -286,6 +267,81 @@ impl TotalLagrangian {
             let s = if elastic && !shrinkage { self.spring[k] } else { 0.0 };
             *o = [acc[0] + hg[0] + s * uk[0], acc[1] + hg[1] + s * uk[1]];
         });
+    }
+
+    /// Pass 1 of [`Self::apply`] for particle i: H_i and T_i L_i with T_i = V σ_i − Q_i,
+    /// Q_i = Σ_j w_ij δ_ij ⊗ x_ij.
+    #[inline]
+    fn particle_terms(
+        &self,
+        topo: &Topology,
+        mat: &Materials,
+        u: &[[f64; 2]],
+        i: usize,
+        shrinkage: bool,
+        elastic: bool,
+    ) -> ([f64; 4], [f64; 4]) {
+        if !self.active[i] {
+            return ([0.0; 4], [0.0; 4]);
+        }
+        let v = topo.volume;
+        // One neighbour loop: A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij and Aω = Σ_j ω_ij (u_j − u_i) ⊗ x_ij.
+        let (mut a, mut aw) = ([0.0f64; 4], [0.0f64; 4]);
+        let ui = u[i];
+        for p in topo.offsets[i]..topo.offsets[i + 1] {
+            let g = self.pg[p];
+            let x = self.px[p];
+            let w = self.pw[p] as f64;
+            let uj = u[topo.nbrs[p] as usize];
+            let (dx, dy) = (uj[0] - ui[0], uj[1] - ui[1]);
+            let (gx, gy) = (g[0] as f64, g[1] as f64);
+            let (xx, xy) = (x[0] as f64, x[1] as f64);
+            a[0] += dx * gx;
+            a[1] += dx * gy;
+            a[2] += dy * gx;
+            a[3] += dy * gy;
+            let (wdx, wdy) = (w * dx, w * dy);
+            aw[0] += wdx * xx;
+            aw[1] += wdx * xy;
+            aw[2] += wdy * xx;
+            aw[3] += wdy * xy;
+        }
+        // H = A Lᵀ.
+        let l = self.l[i];
+        let h = [
+            a[0] * l[0] + a[1] * l[1],
+            a[0] * l[2] + a[1] * l[3],
+            a[2] * l[0] + a[3] * l[1],
+            a[2] * l[2] + a[3] * l[3],
+        ];
+        let mut t = if elastic {
+            let s = stress(mat, i, h, shrinkage);
+            [v * s[0], v * s[2], v * s[2], v * s[1]]
+        } else {
+            [0.0; 4]
+        };
+        let c = self.c_hg[i];
+        if c != 0.0 {
+            // Q = Σ_j ω (u_j − u_i − H x) ⊗ x = Aω − H Σ_j ω x ⊗ x.
+            let m = self.wxx[i];
+            let q = [
+                aw[0] - (h[0] * m[0] + h[1] * m[1]),
+                aw[1] - (h[0] * m[1] + h[1] * m[2]),
+                aw[2] - (h[2] * m[0] + h[3] * m[1]),
+                aw[3] - (h[2] * m[1] + h[3] * m[2]),
+            ];
+            for k in 0..4 {
+                t[k] -= c * q[k];
+            }
+        }
+        // T L (2×2 product, row-major).
+        let tl = [
+            t[0] * l[0] + t[1] * l[2],
+            t[0] * l[1] + t[1] * l[3],
+            t[2] * l[0] + t[3] * l[2],
+            t[2] * l[1] + t[3] * l[3],
+        ];
+        (h, tl)
     }
 
     /// The 2×2 diagonal blocks of K (elastic + hourglass + spring), for the preconditioner.

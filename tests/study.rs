@@ -1,0 +1,108 @@
+//! Issue 5: `workbench study --quick` measures error against wall time. Its CSV must show the
+//! errors falling and the times rising as dx falls (trends, not absolute times), mark a Pareto
+//! front, and come with the markdown report and the plot.
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use workbench::study::{mark_pareto, Point, Problem, POINTS_HEADER};
+
+fn field<'a>(row: &'a BTreeMap<String, String>, key: &str) -> &'a str {
+    row.get(key).unwrap_or_else(|| panic!("no column {key}"))
+}
+
+/// Splits one CSV line, honouring double quotes.
+fn split(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            c => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+#[test]
+fn quick_study_shows_error_falling_and_cost_rising_with_resolution() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::workbench().args(["study", "--quick", "--quiet", "--out"]).arg(dir.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let text = std::fs::read_to_string(dir.path().join("study.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(header, POINTS_HEADER);
+    let keys: Vec<String> = split(header);
+    let rows: Vec<BTreeMap<String, String>> =
+        lines.map(|l| keys.iter().cloned().zip(split(l)).collect::<BTreeMap<_, _>>()).collect();
+    assert!(rows.len() >= 15, "{} points", rows.len());
+    for problem in ["humidity", "stress"] {
+        let mut by_dx: Vec<(f64, f64, f64)> = rows
+            .iter()
+            .filter(|r| field(r, "problem") == problem && field(r, "varied") == "dx")
+            .map(|r| {
+                let n = |k| field(r, k).parse::<f64>().unwrap();
+                (n("dx_mm"), n("error_pct"), n("wall_s"))
+            })
+            .collect();
+        by_dx.sort_by(|a, b| b.0.total_cmp(&a.0));
+        println!("{problem}: (dx mm, error %, wall s) {by_dx:?}");
+        assert!(by_dx.len() >= 2);
+        for w in by_dx.windows(2) {
+            assert!(w[1].1 < w[0].1, "{problem}: error does not fall from dx {} to {}: {by_dx:?}", w[0].0, w[1].0);
+            assert!(w[1].2 > w[0].2, "{problem}: time does not rise from dx {} to {}: {by_dx:?}", w[0].0, w[1].0);
+        }
+        let on_front = rows.iter().filter(|r| field(r, "problem") == problem && field(r, "pareto") == "true").count();
+        assert!(on_front >= 1, "{problem}: no Pareto point");
+        // Every error is a finite, positive measurement.
+        for r in rows.iter().filter(|r| field(r, "problem") == problem) {
+            let e: f64 = field(r, "error_pct").parse().unwrap();
+            assert!(e.is_finite() && e > 0.0, "{r:?}");
+        }
+    }
+    let md = std::fs::read_to_string(dir.path().join("study.md")).unwrap();
+    assert!(md.contains("★") && md.contains("Crack metrics"), "{md}");
+    let cracks = std::fs::read_to_string(dir.path().join("cracks.csv")).unwrap();
+    assert!(cracks.lines().count() > 4, "header and four runs: {cracks}");
+    let png = std::fs::read(dir.path().join("study.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // The outputs are not replaced without --force.
+    let again = common::workbench().args(["study", "--quick", "--quiet", "--out"]).arg(dir.path()).output().unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+}
+
+fn point(problem: Problem, wall_s: f64, error_pct: f64) -> Point {
+    Point {
+        problem,
+        varied: "dx",
+        sets: Vec::new(),
+        dx_mm: 1.0,
+        particles: 1,
+        error_pct,
+        surface_or_mean_pct: 0.0,
+        centre_pct: None,
+        work: 0,
+        wall_s,
+        converged: true,
+        pareto: false,
+    }
+}
+
+#[test]
+fn pareto_front_keeps_only_undominated_points_per_problem() {
+    let mut pts = vec![
+        point(Problem::Humidity, 1.0, 1.0),
+        point(Problem::Humidity, 2.0, 0.5),
+        point(Problem::Humidity, 3.0, 0.7), // slower and worse than the second
+        point(Problem::Humidity, 0.5, 2.0),
+        point(Problem::Stress, 10.0, 10.0), // alone in its problem
+    ];
+    mark_pareto(&mut pts);
+    let marks: Vec<bool> = pts.iter().map(|p| p.pareto).collect();
+    assert_eq!(marks, [true, true, false, true, true]);
+}
