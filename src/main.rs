@@ -97,13 +97,8 @@ enum Command {
         /// Seeds per resolution in the crack part.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
         seeds: Option<u32>,
-        /// Replace earlier study outputs.
-        #[arg(long)]
-        force: bool,
-        #[arg(long, value_name = "DIR")]
-        presets_dir: Option<PathBuf>,
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        common: BatchArgs,
     },
     /// Run all 16 schemes (A1–D4): a recording, summary and picture each, and run-all.md.
     RunAll {
@@ -116,14 +111,23 @@ enum Command {
         /// Override a preset key in every run (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Replace earlier outputs.
-        #[arg(long)]
-        force: bool,
-        #[arg(long, value_name = "DIR")]
-        presets_dir: Option<PathBuf>,
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        common: BatchArgs,
     },
+}
+
+/// The options `study` and `run-all` share.
+#[derive(clap::Args, Debug)]
+struct BatchArgs {
+    /// Replace earlier outputs.
+    #[arg(long)]
+    force: bool,
+    /// Directory of named presets.
+    #[arg(long, value_name = "DIR")]
+    presets_dir: Option<PathBuf>,
+    /// No progress lines.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// `presets/` in the working directory, else the one shipped beside the sources.
@@ -224,7 +228,7 @@ fn main() -> ExitCode {
             }
             Ok(RunStatus::Completed)
         }
-        Some(Command::Study { quick, out, crack_dx, seeds, force, presets_dir: dir, quiet }) => {
+        Some(Command::Study { quick, out, crack_dx, seeds, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
             let options = workbench::study::StudyOptions {
                 quick,
                 presets_dir: presets_dir(dir),
@@ -236,7 +240,7 @@ fn main() -> ExitCode {
             };
             workbench::study::run(&options).map(|_| RunStatus::Completed)
         }
-        Some(Command::RunAll { out, only, set, force, presets_dir: dir, quiet }) => {
+        Some(Command::RunAll { out, only, set, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
             let overrides = set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>();
             overrides.map_err(anyhow::Error::from).and_then(|overrides| {
                 let request = workbench::batch::BatchRequest {
