@@ -5,6 +5,7 @@
 mod common;
 
 use std::net::{TcpListener, TcpStream};
+use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
@@ -63,27 +64,35 @@ fn save_and_connect_both_receive_the_run() {
     let port = free_port();
     let received = dir.path().join("received.rrd");
     // The real viewer binary, headless: it saves whatever the SDK streams to it.
+    // In its own process group: `rerun` from pip is a Python launcher of the native viewer,
+    // and the signal must reach both.
     let mut listener = common::rerun_cli()
         .args(["--port", &port.to_string(), "--save"])
         .arg(&received)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
+        .process_group(0)
         .spawn()
         .unwrap();
+    let group = format!("-{}", listener.id());
     wait_until_listening(port);
     let saved = dir.path().join("saved.rrd");
     let out = save_and_connect(&saved, port);
     // Let the listener write out what it got, then stop it as a user would.
     std::thread::sleep(Duration::from_millis(1500));
-    std::process::Command::new("kill").args(["-INT", &listener.id().to_string()]).status().unwrap();
+    std::process::Command::new("kill").args(["-INT", "--", &group]).status().unwrap();
     let started = Instant::now();
     while listener.try_wait().unwrap().is_none() {
         if started.elapsed() > Duration::from_secs(20) {
-            listener.kill().ok();
+            std::process::Command::new("kill").args(["-KILL", "--", &group]).status().ok();
             break;
         }
         std::thread::sleep(Duration::from_millis(100));
     }
+    // Nothing of the group is left running.
+    std::thread::sleep(Duration::from_millis(300));
+    let left = std::process::Command::new("kill").args(["-0", "--", &group]).status().unwrap();
+    assert!(!left.success(), "the rerun listener is still running");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(!stderr.contains("warning"), "a listening viewer produced a warning:\n{stderr}");
