@@ -60,7 +60,7 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
 }
 
 proptest! {
-    // A fixed seed: CI sees the same 16 scenes every run (set PROPTEST_RNG_SEED to explore others).
+    // A fixed seed: CI sees the same 16 scenes every run (change it here to explore others).
     #![proptest_config(ProptestConfig {
         cases: 16,
         failure_persistence: None,
