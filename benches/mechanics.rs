@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use workbench::preset::{parse_set, Preset};
-use workbench::solver::mechanics::{Mechanics, MechanicsSolverKind};
+use workbench::solver::mechanics::MechanicsSolverKind;
 use workbench::solver::Simulation;
 
 const ITERATIONS: usize = 100;
@@ -37,15 +37,7 @@ fn iteration(c: &mut Criterion) {
         options.coarse_blocks = coarse;
         options.tolerance = 1e-30;
         options.max_iterations = ITERATIONS;
-        let mut m = Mechanics::new(
-            sim.particles(),
-            sim.neighbours(),
-            sim.kernel(),
-            sim.phases(),
-            &config.materials,
-            config.alpha,
-            options,
-        );
+        let mut m = sim.build_mechanics(options);
         m.set_humidity(&humidity, config.h0);
         m.solve(); // builds the preconditioner outside the timing
         let name = match (solver, coarse) {

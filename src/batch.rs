@@ -3,7 +3,7 @@
 //! wall time of each run.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -82,7 +82,7 @@ pub fn run_all(request: &BatchRequest, stop: &dyn Fn() -> bool) -> Result<Vec<(S
         results.push((preset.name.clone(), outcome));
     }
     let md = markdown(&presets, &results, started.elapsed().as_secs_f64());
-    write_table(&table, &md)?;
+    crate::export::write_atomically(&table, md.as_bytes())?;
     if !request.quiet {
         eprintln!(
             "run-all: {} runs in {:.0} s; table in {}",
@@ -92,12 +92,6 @@ pub fn run_all(request: &BatchRequest, stop: &dyn Fn() -> bool) -> Result<Vec<(S
         );
     }
     Ok(results)
-}
-
-fn write_table(path: &Path, md: &str) -> Result<()> {
-    let tmp = crate::recording::partial_path(path);
-    std::fs::write(&tmp, md).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64) -> String {

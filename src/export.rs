@@ -71,8 +71,9 @@ impl ExportObserver {
     }
 }
 
-/// Writes through a temporary file and a rename, so a reader never sees half a file.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+/// Writes through a temporary file beside the target and a rename, so a reader never sees
+/// half a file. Shared by every output that is not a recording.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = crate::recording::partial_path(path);
     let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
     f.write_all(bytes)?;

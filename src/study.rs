@@ -14,6 +14,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 
 use crate::canvas::Canvas;
+use crate::export::write_atomically;
 use crate::preset::{parse_set, Preset};
 use crate::solver::exact::{DiskDrying, RadialStress};
 use crate::solver::mechanics::{Mechanics, SolveReport};
@@ -225,8 +226,7 @@ pub fn solve_radial_drying(
     let options = config.mechanics;
     let sim = Simulation::new(config)?;
     let c = sim.config();
-    let mut m =
-        Mechanics::new(sim.particles(), sim.neighbours(), sim.kernel(), sim.phases(), &c.materials, c.alpha, options);
+    let mut m = sim.build_mechanics(options);
     let exact_h = DiskDrying::new(c.h0, c.h_boundary, 1e-3);
     let p = sim.particles();
     let h: Vec<f64> = (0..p.n_real).map(|i| exact_h.humidity(p.radius_of(i) / p.radius, tau)).collect();
@@ -442,12 +442,6 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
     crate::picture::write_png(&outputs[3], &rgb, w, h)?;
     say(&format!("study: {:.0} s; wrote {}", result.wall_s, options.out_dir.display()));
     Ok(result)
-}
-
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = crate::recording::partial_path(path);
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// The CSV header of `study.csv`.

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::Serialize;
 use serde_json::{json, Map, Value};
 
@@ -150,10 +150,6 @@ impl Observer for SummaryObserver {
         );
         doc.insert("warnings".into(), json!(outcome.warnings));
         let text = serde_json::to_string_pretty(&Value::Object(doc))?;
-        // Write beside the target and rename, so a reader never sees half a file.
-        let tmp = crate::recording::partial_path(&self.path);
-        std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-        std::fs::rename(&tmp, &self.path).with_context(|| format!("cannot write {}", self.path.display()))?;
-        Ok(())
+        crate::export::write_atomically(&self.path, text.as_bytes())
     }
 }

@@ -26,16 +26,7 @@ fn homogeneous(dx_mm: f64, solver: MechanicsSolverKind) -> (Simulation, Mechanic
     let set = format!("geometry.dx_mm={dx_mm}");
     let sim =
         Simulation::new(common::config("baseline", &["aggregates.pa=0", "effects=[\"diffusion\"]", &set])).unwrap();
-    let c = sim.config();
-    let m = Mechanics::new(
-        sim.particles(),
-        sim.neighbours(),
-        sim.kernel(),
-        sim.phases(),
-        &c.materials,
-        c.alpha,
-        options(solver),
-    );
+    let m = sim.build_mechanics(options(solver));
     (sim, m)
 }
 

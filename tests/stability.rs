@@ -9,7 +9,7 @@
 
 mod common;
 
-use workbench::solver::mechanics::{Mechanics, MechanicsSolverKind};
+use workbench::solver::mechanics::MechanicsSolverKind;
 use workbench::solver::Simulation;
 
 const COARSE: &str = "geometry.dx_mm=1";
@@ -138,15 +138,7 @@ fn a_third_of_the_disk_failed() {
     for solver in [MechanicsSolverKind::TotalLagrangianCg, MechanicsSolverKind::DynamicRelaxation] {
         let mut options = c.mechanics;
         options.solver = solver;
-        let mut m = Mechanics::new(
-            sim.particles(),
-            sim.neighbours(),
-            sim.kernel(),
-            sim.phases(),
-            &c.materials,
-            c.alpha,
-            options,
-        );
+        let mut m = sim.build_mechanics(options);
         let n = sim.particles().n_real;
         let failed: Vec<usize> = (0..n).filter(|i| i % 3 == 0).collect();
         m.fail(&failed);

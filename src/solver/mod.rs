@@ -348,6 +348,13 @@ impl Simulation {
         self.diffusion.as_mut().map(|d| d.explicit_bound())
     }
 
+    /// A separate mechanics for this scene's particles, phases and materials with other
+    /// options (studies and tests that solve the mechanics for a prescribed humidity).
+    pub fn build_mechanics(&self, options: MechanicsOptions) -> Mechanics {
+        let (p, c) = (&self.particles, &self.config);
+        Mechanics::new(p, &self.neighbours, &self.kernel, &self.phases, &c.materials, c.alpha, options)
+    }
+
     /// The mechanics, when the scene has `shrinkage`.
     pub fn mechanics(&self) -> Option<&Mechanics> {
         self.mechanics.as_ref()

@@ -28,7 +28,7 @@ pub fn config(name: &str, sets: &[&str]) -> SimulationConfig {
 
 /// The 16 schemes of the seed's Table 2.
 pub fn schemes() -> Vec<String> {
-    ["A", "B", "C", "D"].iter().flat_map(|s| (1..=4).map(move |i| format!("{s}{i}"))).collect()
+    workbench::batch::schemes()
 }
 
 /// Relative L2 error of (h − h_b) against the exact disk solution at Fourier number τ.
