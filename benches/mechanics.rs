@@ -27,10 +27,13 @@ fn iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("mechanics_iteration");
     group.measurement_time(Duration::from_secs(10)).sample_size(10);
     group.throughput(Throughput::Elements((n * ITERATIONS) as u64));
-    for (solver, coarse) in [
-        (MechanicsSolverKind::TotalLagrangianCg, 32),
-        (MechanicsSolverKind::TotalLagrangianCg, 0),
-        (MechanicsSolverKind::DynamicRelaxation, 0),
+    // The lattice stencil (default) and the per-pair arrays it replaced, in the same run.
+    for (name, solver, coarse, lattice) in [
+        ("total_lagrangian_cg_two_level", MechanicsSolverKind::TotalLagrangianCg, 32, true),
+        ("total_lagrangian_cg_two_level_pairs", MechanicsSolverKind::TotalLagrangianCg, 32, false),
+        ("total_lagrangian_cg_jacobi", MechanicsSolverKind::TotalLagrangianCg, 0, true),
+        ("total_lagrangian_cg_jacobi_pairs", MechanicsSolverKind::TotalLagrangianCg, 0, false),
+        ("dynamic_relaxation", MechanicsSolverKind::DynamicRelaxation, 0, true),
     ] {
         let mut options = config.mechanics;
         options.solver = solver;
@@ -38,13 +41,9 @@ fn iteration(c: &mut Criterion) {
         options.tolerance = 1e-30;
         options.max_iterations = ITERATIONS;
         let mut m = sim.build_mechanics(options);
+        m.set_lattice_operator(lattice);
         m.set_humidity(&humidity, config.h0);
         m.solve(); // builds the preconditioner outside the timing
-        let name = match (solver, coarse) {
-            (MechanicsSolverKind::TotalLagrangianCg, 0) => "total_lagrangian_cg_jacobi",
-            (MechanicsSolverKind::TotalLagrangianCg, _) => "total_lagrangian_cg_two_level",
-            _ => "dynamic_relaxation",
-        };
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             group.bench_with_input(BenchmarkId::new(name, format!("{threads}_threads")), &threads, |b, _| {

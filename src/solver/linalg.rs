@@ -80,17 +80,23 @@ pub fn pcg_with(
             break;
         }
         let alpha = rz / pq;
-        x.par_chunks_mut(CHUNK)
+        // The updates and the new residual norm in one pass.
+        let r2: f64 = x
+            .par_chunks_mut(CHUNK)
             .zip(r.par_chunks_mut(CHUNK))
             .zip(p.par_chunks(CHUNK).zip(q.par_chunks(CHUNK)))
-            .for_each(|((xc, rc), (pc, qc))| {
+            .map(|((xc, rc), (pc, qc))| {
+                let mut sum = 0.0;
                 for k in 0..xc.len() {
                     xc[k] += alpha * pc[k];
                     rc[k] -= alpha * qc[k];
+                    sum += rc[k] * rc[k];
                 }
-            });
+                sum
+            })
+            .sum();
         iterations += 1;
-        residual = dot(&r, &r).sqrt();
+        residual = r2.sqrt();
         precondition(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;

@@ -31,9 +31,14 @@ pub(super) struct Coarse {
     factor: Vec<f64>,
     size: usize,
     bandwidth: usize,
+    /// Modes per block (see [`RIGID_MODES`]).
+    modes: usize,
 }
 
-const MODES: usize = 3;
+/// The coarse space holds each block's rigid motions. Adding its three linear (strain) modes
+/// (`mode` knows them) was measured on D1 to save about 30 % of the iterations, but the six-mode
+/// coarse solve costs four times as much, and per solve it came out no faster.
+const RIGID_MODES: usize = 3;
 
 impl Coarse {
     /// Blocks of `side` × `side` lattice spacings, at least as wide as the reach of K (twice
@@ -41,7 +46,7 @@ impl Coarse {
     /// block reaches only its 3×3 neighbourhood — which the colouring and the band assume.
     /// (At the default h = 1.3 dx the reach is 5.2 dx; at h = 2 dx it is 8 dx.)
     pub(super) fn new(topo: &Topology, side: usize) -> Self {
-        debug_assert_eq!(MODES, 3, "correct() spells out the three rigid modes");
+        let modes = RIGID_MODES;
         let support = topo.sep.iter().map(|s| s[0].hypot(s[1])).fold(0.0, f64::max);
         let reach = (2.0 * support / topo.dx - 1e-9).ceil() as usize;
         let h = side.max(reach).max(6) as f64 * topo.dx;
@@ -99,9 +104,9 @@ impl Coarse {
         let bandwidth = owner
             .iter()
             .enumerate()
-            .flat_map(|(b, o)| o.iter().flatten().map(move |&c| (b.abs_diff(c as usize) + 1) * MODES))
+            .flat_map(|(b, o)| o.iter().flatten().map(move |&c| (b.abs_diff(c as usize) + 1) * modes))
             .max()
-            .unwrap_or(MODES);
+            .unwrap_or(modes);
         let local = topo
             .pos
             .iter()
@@ -116,8 +121,9 @@ impl Coarse {
             cell,
             owner,
             factor: Vec::new(),
-            size: blocks * MODES,
+            size: blocks * modes,
             bandwidth,
+            modes,
         }
     }
 
@@ -125,10 +131,14 @@ impl Coarse {
     /// the rotation about the block centre (scaled by 1/dx to keep the modes comparable).
     #[inline]
     fn mode(&self, i: usize, m: usize) -> [f64; 2] {
+        let [lx, ly] = self.local[i];
         match m {
             0 => [1.0, 0.0],
             1 => [0.0, 1.0],
-            _ => [-self.local[i][1], self.local[i][0]],
+            2 => [-ly, lx],
+            3 => [lx, 0.0],
+            4 => [0.0, ly],
+            _ => [ly, lx],
         }
     }
 
@@ -137,13 +147,12 @@ impl Coarse {
         let n = topo.n;
         let size = self.size;
         let bw = self.bandwidth;
-        // Lower band, row-major: a[r * (bw + 1) + (r − c)] for c ∈ [r − bw, r].
         let mut a = vec![0.0; size * (bw + 1)];
         let mut probe = vec![[0.0; 2]; n];
         let mut response = vec![[0.0; 2]; n];
         for colour in 0..9usize {
             let chosen = |b: usize| colour_of(self.cell[b]) == colour;
-            for m in 0..MODES {
+            for m in 0..self.modes {
                 for i in 0..n {
                     let b = self.block_of[i] as usize;
                     probe[i] = if chosen(b) { self.mode(i, m) } else { [0.0; 2] };
@@ -158,52 +167,58 @@ impl Coarse {
                     }
                     let bi = self.block_of[i] as usize;
                     let Some(b) = self.owner[bi][colour] else { continue };
-                    let col = b as usize * MODES + m;
-                    for m2 in 0..MODES {
-                        let row = bi * MODES + m2;
+                    let col = b as usize * self.modes + m;
+                    for m2 in 0..self.modes {
+                        let row = bi * self.modes + m2;
                         if row < col {
                             continue; // the upper triangle mirrors the lower
                         }
                         let z = self.mode(i, m2);
-                        a[row * (bw + 1) + (row - col)] += z[0] * r[0] + z[1] * r[1];
+                        a[band_at(bw, row, col)] += z[0] * r[0] + z[1] * r[1];
                     }
                 }
             }
         }
         // Shift by a trace-relative 1e-9 so the global rigid modes, which lie in the coarse
         // space, do not make the factor singular.
-        let trace: f64 = (0..size).map(|r| a[r * (bw + 1)]).sum();
+        let trace: f64 = (0..size).map(|r| a[band_at(bw, r, r)]).sum();
         let shift = 1e-9 * trace / size as f64;
         for r in 0..size {
-            a[r * (bw + 1)] += shift;
+            a[band_at(bw, r, r)] += shift;
         }
         self.factor = band_cholesky(a, size, bw);
     }
 
-    /// z += Z (Z^T K Z)⁻¹ Z^T r.
-    pub(super) fn correct(&self, r: &[[f64; 2]], z: &mut [[f64; 2]]) {
-        let rc: Vec<f64> = (0..self.size / MODES)
+    /// The two-level preconditioner: z = J r + Z (Z^T K Z)⁻¹ Z^T r, with J the block-Jacobi
+    /// inverse `jacobi` ([xx, xy, yy] per particle), in one pass over the particles.
+    pub(super) fn precondition(&self, jacobi: &[[f64; 3]], r: &[[f64; 2]], z: &mut [[f64; 2]]) {
+        let modes = self.modes;
+        let rc: Vec<f64> = (0..self.size / modes)
             .into_par_iter()
             .with_min_len(16)
             .flat_map_iter(|b| {
-                let (mut tx, mut ty, mut rot) = (0.0, 0.0, 0.0);
+                let mut sums = [0.0f64; 6];
                 for &i in &self.members[self.members_start[b]..self.members_start[b + 1]] {
-                    let (ri, l) = (r[i as usize], self.local[i as usize]);
-                    tx += ri[0];
-                    ty += ri[1];
-                    rot += -l[1] * ri[0] + l[0] * ri[1];
+                    let ri = r[i as usize];
+                    for (m, sum) in sums.iter_mut().enumerate().take(modes) {
+                        let z = self.mode(i as usize, m);
+                        *sum += z[0] * ri[0] + z[1] * ri[1];
+                    }
                 }
-                [tx, ty, rot]
+                sums.into_iter().take(modes)
             })
             .collect();
         let x = band_solve(&self.factor, self.size, self.bandwidth, rc);
-        z.par_iter_mut().with_min_len(1024).zip(self.local.par_iter()).zip(self.block_of.par_iter()).for_each(
-            |((zi, l), &b)| {
-                let k = b as usize * MODES;
-                zi[0] += x[k] - l[1] * x[k + 2];
-                zi[1] += x[k + 1] + l[0] * x[k + 2];
-            },
-        );
+        z.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, zi)| {
+            let (j, ri) = (jacobi[i], r[i]);
+            *zi = [j[0] * ri[0] + j[1] * ri[1], j[1] * ri[0] + j[2] * ri[1]];
+            let k = self.block_of[i] as usize * modes;
+            for m in 0..modes {
+                let v = self.mode(i, m);
+                zi[0] += x[k + m] * v[0];
+                zi[1] += x[k + m] * v[1];
+            }
+        });
     }
 }
 
@@ -212,46 +227,60 @@ fn colour_of(c: [i64; 2]) -> usize {
     (c[0].rem_euclid(3) + 3 * c[1].rem_euclid(3)) as usize
 }
 
-/// Banded Cholesky A = L Lᵀ in place (lower band, row-major, bandwidth `bw`).
+/// Index of entry (r, c), c ∈ [r − bw, r], of a lower band matrix stored row by row with the
+/// columns ascending, so that the dot products of the factorisation and the solves run over
+/// contiguous, equally ordered slices (and vectorise).
+#[inline]
+fn band_at(bw: usize, r: usize, c: usize) -> usize {
+    r * (bw + 1) + bw + c - r
+}
+
+/// Σ a_k b_k in eight independent lanes: strict IEEE order would make the sum one chain of
+/// dependent additions, which was most of the coarse solve's time.
+#[inline]
+fn dot_lanes(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let mut lanes = [0.0f64; 8];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            lanes[k] += x[k] * y[k];
+        }
+    }
+    lanes.iter().sum::<f64>() + tail
+}
+
+/// Banded Cholesky A = L Lᵀ in place (lower band in the [`band_at`] layout, bandwidth `bw`).
 fn band_cholesky(mut a: Vec<f64>, n: usize, bw: usize) -> Vec<f64> {
-    let w = bw + 1;
     for j in 0..n {
         let lo = j.saturating_sub(bw);
-        let mut d = a[j * w];
-        for k in lo..j {
-            let v = a[j * w + (j - k)];
-            d -= v * v;
-        }
-        let d = d.max(f64::MIN_POSITIVE).sqrt();
-        a[j * w] = d;
+        let row_j = band_at(bw, j, lo)..band_at(bw, j, j);
+        let d = (a[band_at(bw, j, j)] - dot_lanes(&a[row_j.clone()], &a[row_j])).max(f64::MIN_POSITIVE).sqrt();
+        a[band_at(bw, j, j)] = d;
         for i in j + 1..(j + bw + 1).min(n) {
+            // Columns both rows share, left of j.
             let lo_i = i.saturating_sub(bw).max(lo);
-            let mut s = a[i * w + (i - j)];
-            for k in lo_i..j {
-                s -= a[i * w + (i - k)] * a[j * w + (j - k)];
-            }
-            a[i * w + (i - j)] = s / d;
+            let s = a[band_at(bw, i, j)]
+                - dot_lanes(&a[band_at(bw, i, lo_i)..band_at(bw, i, j)], &a[band_at(bw, j, lo_i)..band_at(bw, j, j)]);
+            a[band_at(bw, i, j)] = s / d;
         }
     }
     a
 }
 
 fn band_solve(l: &[f64], n: usize, bw: usize, mut b: Vec<f64>) -> Vec<f64> {
-    let w = bw + 1;
     for i in 0..n {
-        let mut s = b[i];
-        for k in i.saturating_sub(bw)..i {
-            s -= l[i * w + (i - k)] * b[k];
-        }
-        b[i] = s / l[i * w];
+        let lo = i.saturating_sub(bw);
+        let s = b[i] - dot_lanes(&l[band_at(bw, i, lo)..band_at(bw, i, i)], &b[lo..i]);
+        b[i] = s / l[band_at(bw, i, i)];
     }
     // Lᵀ x = y by columns of Lᵀ (rows of L), so the factor is read contiguously.
     for i in (0..n).rev() {
-        b[i] /= l[i * w];
+        b[i] /= l[band_at(bw, i, i)];
         let xi = b[i];
-        let row = &l[i * w..(i + 1) * w];
-        for k in i.saturating_sub(bw)..i {
-            b[k] -= row[i - k] * xi;
+        let lo = i.saturating_sub(bw);
+        for (bk, lk) in b[lo..i].iter_mut().zip(&l[band_at(bw, i, lo)..band_at(bw, i, i)]) {
+            *bk -= lk * xi;
         }
     }
     b
@@ -264,28 +293,28 @@ mod tests {
     /// The banded factor solves a banded SPD system.
     #[test]
     fn band_cholesky_solves() {
-        let (n, bw) = (40, 3);
-        let w = bw + 1;
-        let mut a = vec![0.0; n * w];
-        let full = |r: usize, c: usize| -> f64 {
-            if r == c {
-                10.0 + r as f64 * 0.1
-            } else if r.abs_diff(c) <= bw {
-                -1.0 / (1.0 + r.abs_diff(c) as f64)
-            } else {
-                0.0
+        // A narrow band (the lanes' remainder only) and a wide one (full lanes and remainder).
+        for (n, bw) in [(40, 3), (300, 37)] {
+            let mut a = vec![0.0; n * (bw + 1)];
+            let full = |r: usize, c: usize| -> f64 {
+                if r == c {
+                    10.0 + r as f64 * 0.1
+                } else if r.abs_diff(c) <= bw {
+                    -0.2 / (1.0 + r.abs_diff(c) as f64)
+                } else {
+                    0.0
+                }
+            };
+            for r in 0..n {
+                for c in r.saturating_sub(bw)..=r {
+                    a[band_at(bw, r, c)] = full(r, c);
+                }
             }
-        };
-        for r in 0..n {
-            for c in r.saturating_sub(bw)..=r {
-                a[r * w + (r - c)] = full(r, c);
-            }
-        }
-        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-        let b: Vec<f64> = (0..n).map(|r| (0..n).map(|c| full(r, c) * x[c]).sum()).collect();
-        let got = band_solve(&band_cholesky(a, n, bw), n, bw, b);
-        for (g, e) in got.iter().zip(&x) {
-            assert!((g - e).abs() < 1e-12);
+            let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let b: Vec<f64> = (0..n).map(|r| (0..n).map(|c| full(r, c) * x[c]).sum()).collect();
+            let got = band_solve(&band_cholesky(a, n, bw), n, bw, b);
+            let err = got.iter().zip(&x).map(|(g, e)| (g - e).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-12, "n {n} bw {bw}: error {err:.2e}");
         }
     }
 }

@@ -21,6 +21,7 @@
 
 mod coarse;
 mod dynamic_relaxation;
+mod lattice;
 mod total_lagrangian;
 
 use rayon::prelude::*;
@@ -208,7 +209,7 @@ impl Mechanics {
                 Elastic::new(m.youngs_modulus_pa, m.poisson_ratio)
             })
             .collect();
-        let topo = Topology {
+        let mut topo = Topology {
             n,
             volume,
             dx: particles.dx,
@@ -221,7 +222,11 @@ impl Mechanics {
             elastic: elastic.clone(),
             youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
         };
-        let tl = TotalLagrangian::new(&topo, options.hourglass);
+        let stencil = lattice::LatticeStencil::detect(&topo);
+        if let Some(st) = &stencil {
+            st.snap(&mut topo);
+        }
+        let tl = TotalLagrangian::new(&topo, options.hourglass, stencil);
         Mechanics {
             options,
             mat: Materials { elastic, shrinkage_stress: vec![0.0; n] },
@@ -245,6 +250,24 @@ impl Mechanics {
 
     pub fn options(&self) -> MechanicsOptions {
         self.options
+    }
+
+    /// Whether the total-Lagrangian operator runs on the lattice stencil (the default where
+    /// the particles are on one lattice) or on the per-pair arrays it is built from. Both give
+    /// the same forces to rounding; benchmarks and tests switch between them.
+    pub fn set_lattice_operator(&mut self, on: bool) {
+        self.tl.use_lattice = on;
+    }
+
+    /// The internal force K u of displacement `u` (N per m of thickness, shrinkage left out):
+    /// one application of the total-Lagrangian operator, the heart of each CG iteration.
+    pub fn internal_force(&self, u: &[[f64; 2]], out: &mut [[f64; 2]]) {
+        self.tl.apply(&self.topo, &self.mat, u, false, true, out);
+    }
+
+    /// Whether the lattice stencil is in use.
+    pub fn lattice_operator(&self) -> bool {
+        self.tl.use_lattice && self.tl.has_lattice()
     }
 
     /// Number of (real) particles.
@@ -376,14 +399,14 @@ impl Mechanics {
             let apply = |p: &[f64], out: &mut [f64]| {
                 tl.apply(topo, mat, bytemuck::cast_slice(p), false, true, bytemuck::cast_slice_mut(out));
             };
-            let precondition = |r: &[f64], z: &mut [f64]| {
-                z.par_chunks_mut(2).zip(r.par_chunks(2)).zip(inv.par_iter()).for_each(|((zc, rc), m)| {
-                    zc[0] = m[0] * rc[0] + m[1] * rc[1];
-                    zc[1] = m[1] * rc[0] + m[2] * rc[1];
-                });
-                if let Some(c) = coarse {
-                    c.correct(bytemuck::cast_slice(r), bytemuck::cast_slice_mut(z));
-                }
+            let precondition = |r: &[f64], z: &mut [f64]| match coarse {
+                Some(c) => c.precondition(&inv, bytemuck::cast_slice(r), bytemuck::cast_slice_mut(z)),
+                None => z.par_chunks_mut(2).zip(r.par_chunks(2)).zip(inv.par_iter()).with_min_len(1024).for_each(
+                    |((zc, rc), m)| {
+                        zc[0] = m[0] * rc[0] + m[1] * rc[1];
+                        zc[1] = m[1] * rc[0] + m[2] * rc[1];
+                    },
+                ),
             };
             linalg::pcg_with(
                 apply,
@@ -449,4 +472,134 @@ pub fn max_principal(s: [f64; 3]) -> f64 {
     let c = 0.5 * (s[0] + s[1]);
     let r = (0.25 * (s[0] - s[1]).powi(2) + s[2] * s[2]).sqrt();
     c + r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::kernel::KernelKind;
+
+    fn options() -> MechanicsOptions {
+        MechanicsOptions {
+            solver: MechanicsSolverKind::TotalLagrangianCg,
+            tolerance: 1e-10,
+            max_iterations: 20_000,
+            hourglass: 1.0,
+            coarse_blocks: 0,
+            strain_tolerance: 0.0,
+            round_iterations: 0,
+            viscosity_alpha: 1.0,
+            viscosity_beta: 0.0,
+            artificial_stress: 0.3,
+            artificial_stress_exponent: 4,
+        }
+    }
+
+    /// A small three-phase disk at spacing `dx` and smoothing length `h_over_dx`·dx.
+    fn disk(dx: f64, h_over_dx: f64) -> Mechanics {
+        let particles = ParticleSet::lattice_disk(0.01, dx, 0.0);
+        let kernel = Kernel::new(KernelKind::WendlandC2, h_over_dx * dx);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        // Phases in bands, so that the stiffness varies between neighbours.
+        let phases: Vec<Phase> = (0..particles.n_real)
+            .map(|i| match ((particles.x[i] * 7e2).sin() * 3.0) as i32 {
+                1 => Phase::Itz,
+                2 => Phase::Aggregate,
+                _ => Phase::Mortar,
+            })
+            .collect();
+        Mechanics::new(&particles, &neighbours, &kernel, &phases, &PhaseMaterials::paper(), 2e-4, options())
+    }
+
+    /// The largest difference between the forces of the lattice and the per-pair operator for
+    /// a displacement that is not smooth, relative to the largest force.
+    fn operator_difference(m: &mut Mechanics, shrinkage: bool, elastic: bool) -> f64 {
+        let n = m.len();
+        let u: Vec<[f64; 2]> =
+            (0..n).map(|i| [1e-6 * (i as f64 * 0.37).sin(), 1e-6 * (i as f64 * 0.91).cos()]).collect();
+        let mut forces = [vec![[0.0; 2]; n], vec![[0.0; 2]; n]];
+        for (on, out) in [true, false].into_iter().zip(forces.iter_mut()) {
+            m.set_lattice_operator(on);
+            m.tl.apply(&m.topo, &m.mat, &u, shrinkage, elastic, out);
+        }
+        let scale = forces[1].iter().map(|f| f[0].abs().max(f[1].abs())).fold(0.0, f64::max);
+        assert!(scale > 0.0);
+        forces[0].iter().zip(&forces[1]).map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs())).fold(0.0, f64::max)
+            / scale
+    }
+
+    #[test]
+    fn lattice_operator_matches_the_pair_operator() {
+        for (dx, h_over_dx) in [(0.5e-3, 1.3), (1e-3, 1.3), (0.5e-3, 2.0)] {
+            let mut m = disk(dx, h_over_dx);
+            assert!(m.lattice_operator(), "a lattice disk has a stencil at h/dx = {h_over_dx}");
+            let humidity: Vec<f64> = (0..m.len()).map(|i| 1.0 - 0.3 * (i as f64 * 0.01).sin().abs()).collect();
+            m.set_humidity(&humidity, 1.0);
+            // Intact; then with a crack line and scattered failures, which leave particles
+            // detached (intact but without a gradient) next to failed ones.
+            let crack: Vec<usize> = (0..m.len()).filter(|&i| m.topo.pos[i][1].abs() < 0.3e-3 || i % 17 == 0).collect();
+            for stage in 0..2 {
+                if stage == 1 {
+                    m.fail(&crack);
+                    // (With the wider support of h = 2 dx every intact particle keeps a gradient.)
+                    if h_over_dx < 1.5 {
+                        assert!(m.detached().iter().any(|&d| d), "the failures leave detached particles");
+                    }
+                }
+                for (shrinkage, elastic) in [(true, true), (false, true), (false, false)] {
+                    let d = operator_difference(&mut m, shrinkage, elastic);
+                    println!("dx {dx} h/dx {h_over_dx} stage {stage} shrinkage {shrinkage} elastic {elastic}: {d:.2e}");
+                    // The same numbers summed in another order (and masked): rounding only.
+                    assert!(d < 1e-12, "relative difference {d:.2e}");
+                }
+            }
+        }
+    }
+
+    /// After failures the operator is rebuilt only around them; the result must be what a
+    /// rebuild of everything gives.
+    #[test]
+    fn local_rebuild_matches_a_full_rebuild() {
+        let mut m = disk(0.5e-3, 1.3);
+        let first: Vec<usize> = (0..m.len()).filter(|&i| m.topo.pos[i][1].abs() < 0.3e-3).collect();
+        let second: Vec<usize> = (0..m.len()).filter(|&i| i % 23 == 0).collect();
+        m.fail(&first);
+        m.fail(&second);
+        let (diag, l, c) = (m.tl.diag.clone(), m.tl.l.clone(), m.tl.c_hg.clone());
+        m.tl.rebuild(&m.topo, &m.intact, None);
+        assert_eq!(diag, m.tl.diag);
+        assert_eq!(l, m.tl.l);
+        assert_eq!(c, m.tl.c_hg);
+    }
+
+    #[test]
+    fn off_lattice_particles_use_the_pair_operator() {
+        let mut particles = ParticleSet::lattice_disk(0.005, 0.5e-3, 0.0);
+        particles.x[3] += 0.1e-3;
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * 0.5e-3);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        let phases = vec![Phase::Mortar; particles.n_real];
+        let m = Mechanics::new(&particles, &neighbours, &kernel, &phases, &PhaseMaterials::paper(), 2e-4, options());
+        assert!(!m.lattice_operator());
+    }
+
+    /// Both forms reach the same equilibrium.
+    #[test]
+    fn both_forms_solve_to_the_same_displacement() {
+        let mut m = disk(1e-3, 1.3);
+        let humidity: Vec<f64> = m.topo.pos.iter().map(|p| 1.0 - 0.5 * (p[0].hypot(p[1]) / 0.01).powi(4)).collect();
+        m.set_humidity(&humidity, 1.0);
+        let mut solutions = Vec::new();
+        for on in [false, true] {
+            m.set_lattice_operator(on);
+            m.u.iter_mut().for_each(|u| *u = [0.0; 2]);
+            let r = m.solve();
+            assert!(r.converged, "lattice {on}: {r:?}");
+            solutions.push(m.u.clone());
+        }
+        let scale = solutions[1].iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+        let diff =
+            solutions[0].iter().zip(&solutions[1]).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        assert!(diff < 1e-6 * scale, "difference {diff:.3e} of {scale:.3e}");
+    }
 }

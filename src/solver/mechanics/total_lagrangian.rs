@@ -19,6 +19,7 @@
 
 use rayon::prelude::*;
 
+use super::lattice::LatticeStencil;
 use super::{Materials, Topology};
 use crate::solver::linalg::CHUNK;
 
@@ -39,9 +40,9 @@ pub(super) struct TotalLagrangian {
     /// Per pair, zero when inactive: W_ij / r_ij² (symmetric in i, j).
     pw: Vec<f32>,
     /// Per particle, zero when inactive: L_i = M_i⁻¹ as [xx, xy, yx, yy].
-    l: Vec<[f64; 4]>,
+    pub(super) l: Vec<[f64; 4]>,
     /// Per particle, zero when inactive: hourglass factor c_i with w_ij = c_i W_ij / r_ij².
-    c_hg: Vec<f64>,
+    pub(super) c_hg: Vec<f64>,
     /// Per particle: Σ_j V_j ∇_i W_ij over active pairs (uncorrected).
     gsum: Vec<[f64; 2]>,
     /// Per particle: Σ_j (W_ij / r_ij²) x_ij ⊗ x_ij over active pairs, as [xx, xy, yy]; with it
@@ -57,10 +58,52 @@ pub(super) struct TotalLagrangian {
     pub(super) active: Vec<bool>,
     /// Reused per-particle buffer of [`Self::apply`].
     scratch: std::sync::Mutex<Vec<([f64; 4], [f64; 4])>>,
+    /// The lattice form of the pair data, when the particles are on one lattice.
+    lattice: Option<Grid>,
+    /// Whether [`Self::apply`] uses the lattice form (else the per-pair arrays).
+    pub(super) use_lattice: bool,
+}
+
+/// The lattice stencil with the per-cell fields the lattice operator reads (row-blocked, see
+/// [`LatticeStencil`]).
+struct Grid {
+    stencil: LatticeStencil,
+    /// Per cell: 1 for an intact particle, 0 for a failed one or an empty cell.
+    mask: Vec<f64>,
+    /// Per cell: the hourglass factor c_i (0 when inactive or empty).
+    c_hg: Vec<f64>,
+    /// Reused per-cell buffers of the displacement (2 components) and of pass 1's H and T L
+    /// (8 components); empty cells stay 0.
+    scratch: std::sync::Mutex<(Vec<f64>, Vec<f64>)>,
+}
+
+/// The sums of pass 1 over a particle's pairs: A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij and
+/// Aω = Σ_j ω_ij (u_j − u_i) ⊗ x_ij, row-major.
+#[derive(Clone, Copy, Default)]
+struct PairSums {
+    a: [f64; 4],
+    aw: [f64; 4],
+}
+
+impl PairSums {
+    #[inline(always)]
+    fn add(&mut self, d: [f64; 2], g: [f64; 2], x: [f64; 2], w: f64) {
+        self.a[0] += d[0] * g[0];
+        self.a[1] += d[0] * g[1];
+        self.a[2] += d[1] * g[0];
+        self.a[3] += d[1] * g[1];
+        let (wdx, wdy) = (w * d[0], w * d[1]);
+        self.aw[0] += wdx * x[0];
+        self.aw[1] += wdx * x[1];
+        self.aw[2] += wdy * x[0];
+        self.aw[3] += wdy * x[1];
+    }
 }
 
 impl TotalLagrangian {
-    pub(super) fn new(topo: &Topology, hourglass: f64) -> Self {
+    /// The operator of `topo`, in lattice form where `stencil` is given (its geometry snapped
+    /// into `topo`, see [`LatticeStencil::snap`]).
+    pub(super) fn new(topo: &Topology, hourglass: f64, stencil: Option<LatticeStencil>) -> Self {
         let n = topo.n;
         let pairs = topo.nbrs.len();
         let mut op = TotalLagrangian {
@@ -77,9 +120,21 @@ impl TotalLagrangian {
             diag: vec![[0.0; 3]; n],
             active: vec![false; n],
             scratch: std::sync::Mutex::new(Vec::new()),
+            lattice: stencil.map(|stencil| Grid {
+                mask: vec![0.0; stencil.cells],
+                c_hg: vec![0.0; stencil.cells],
+                scratch: std::sync::Mutex::new((vec![0.0; 2 * stencil.cells], vec![0.0; 8 * stencil.cells])),
+                stencil,
+            }),
+            use_lattice: true,
         };
         op.rebuild(topo, &vec![true; n], None);
         op
+    }
+
+    /// Whether the particles are on one lattice, so that the stencil form exists.
+    pub(super) fn has_lattice(&self) -> bool {
+        self.lattice.is_some()
     }
 
     /// Recomputes the operator after failures (`intact` false for failed particles). With
@@ -170,8 +225,23 @@ impl TotalLagrangian {
             self.active[i] = active;
             self.spring[i] =
                 if active { 0.0 } else { INACTIVE_SPRING * topo.youngs[i] * topo.volume / (topo.dx * topo.dx) };
+            if let Some(grid) = self.lattice.as_mut() {
+                let cell = grid.stencil.cell_of[i] as usize;
+                grid.mask[cell] = if intact[i] { 1.0 } else { 0.0 };
+                grid.c_hg[cell] = c;
+            }
         }
-        self.compute_diagonal(topo);
+        // K_kk reads the rows of k and of its neighbours: one more ring than `touched`.
+        let ring = around.map(|_| {
+            let mut ring = touched.clone();
+            for (i, _) in touched.iter().enumerate().filter(|(_, &t)| t) {
+                for &j in topo.neighbours(i) {
+                    ring[j as usize] = true;
+                }
+            }
+            ring
+        });
+        self.compute_diagonal(topo, ring.as_deref());
     }
 
     /// H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij as [Hxx, Hxy, Hyx, Hyy] (zero when inactive).
@@ -215,6 +285,22 @@ impl TotalLagrangian {
         elastic: bool,
         out: &mut [[f64; 2]],
     ) {
+        match self.lattice.as_ref().filter(|_| self.use_lattice) {
+            Some(grid) => self.apply_lattice(grid, topo, mat, u, shrinkage, elastic, out),
+            None => self.apply_pairs(topo, mat, u, shrinkage, elastic, out),
+        }
+    }
+
+    /// [`Self::apply`] from the per-pair arrays.
+    fn apply_pairs(
+        &self,
+        topo: &Topology,
+        mat: &Materials,
+        u: &[[f64; 2]],
+        shrinkage: bool,
+        elastic: bool,
+        out: &mut [[f64; 2]],
+    ) {
         let n = topo.n;
         // Pass 1, per particle: H_i, σ_i, Q_i = Σ_j w_ij δ_ij ⊗ x_ij, and from them
         // T_i L_i with T_i = V σ_i − Q_i (the "stress" of the force pass).
@@ -223,7 +309,19 @@ impl TotalLagrangian {
         let mut per = self.scratch.lock().expect("not poisoned");
         per.resize(n, ([0.0; 4], [0.0; 4]));
         per.par_iter_mut().with_min_len(CHUNK).enumerate().for_each(|(i, slot)| {
-            *slot = self.particle_terms(topo, mat, u, i, shrinkage, elastic);
+            *slot = if self.active[i] {
+                let mut sums = PairSums::default();
+                let ui = u[i];
+                for p in topo.offsets[i]..topo.offsets[i + 1] {
+                    let (g, x) = (self.pg[p], self.px[p]);
+                    let uj = u[topo.nbrs[p] as usize];
+                    let d = [uj[0] - ui[0], uj[1] - ui[1]];
+                    sums.add(d, [g[0] as f64, g[1] as f64], [x[0] as f64, x[1] as f64], self.pw[p] as f64);
+                }
+                self.particle_terms(topo, mat, i, sums, shrinkage, elastic)
+            } else {
+                ([0.0; 4], [0.0; 4])
+            };
         });
         let per = &*per;
 
@@ -257,55 +355,127 @@ impl TotalLagrangian {
                 hg[0] += wc * (uk[0] - uj[0]) + wj * (hj[0] * xx + hj[1] * xy);
                 hg[1] += wc * (uk[1] - uj[1]) + wj * (hj[2] * xx + hj[3] * xy);
             }
-            let wx = self.wx[k];
-            hg[0] += ck * (hk[0] * wx[0] + hk[1] * wx[1]);
-            hg[1] += ck * (hk[2] * wx[0] + hk[3] * wx[1]);
-            // −T_k Σ_j g_kj = −(T_k L_k) Σ_j V_j ∇_k W_kj.
-            let gs = self.gsum[k];
-            acc[0] -= tlk[0] * gs[0] + tlk[1] * gs[1];
-            acc[1] -= tlk[2] * gs[0] + tlk[3] * gs[1];
-            let s = if elastic && !shrinkage { self.spring[k] } else { 0.0 };
-            *o = [acc[0] + hg[0] + s * uk[0], acc[1] + hg[1] + s * uk[1]];
+            *o = self.force_of(k, uk, (hk, tlk), acc, hg, shrinkage, elastic);
         });
     }
 
-    /// Pass 1 of [`Self::apply`] for particle i: H_i and T_i L_i with T_i = V σ_i − Q_i,
-    /// Q_i = Σ_j w_ij δ_ij ⊗ x_ij.
-    #[inline]
+    /// [`Self::apply`] on the lattice (see [`super::lattice`]): the same sums, with the pair
+    /// geometry from the stencil and a pair's activity from the cell masks, swept row by row
+    /// of the grid. A failed or empty neighbour cell has mask 0, c = 0 and (H, T L) = 0, so only
+    /// the terms that carry u_j or c_k need the mask.
+    #[allow(clippy::too_many_arguments)]
+    fn apply_lattice(
+        &self,
+        grid: &Grid,
+        topo: &Topology,
+        mat: &Materials,
+        u: &[[f64; 2]],
+        shrinkage: bool,
+        elastic: bool,
+        out: &mut [[f64; 2]],
+    ) {
+        let st = &grid.stencil;
+        let w = st.width;
+        let mut guard = grid.scratch.lock().expect("not poisoned");
+        let (disp, per) = &mut *guard;
+        disp.par_chunks_mut(2 * w).zip(&st.rows).for_each(|(block, row)| {
+            for k in 0..row.count {
+                let v = u[row.first + k];
+                block[row.x_lo + k] = v[0];
+                block[w + row.x_lo + k] = v[1];
+            }
+        });
+        let disp = &*disp;
+        per.par_chunks_mut(8 * w).zip(&st.rows).enumerate().for_each_init(Vec::new, |sums, (r, (block, row))| {
+            let l = row.count;
+            if l == 0 {
+                return;
+            }
+            sums.resize(8 * l, 0.0);
+            st.pair_sums_row(r, disp, &grid.mask, sums);
+            for k in 0..l {
+                let i = row.first + k;
+                let (h, tl) = if self.active[i] {
+                    let pick = |f: usize| std::array::from_fn(|c| sums[(f + c) * l + k]);
+                    self.particle_terms(topo, mat, i, PairSums { a: pick(0), aw: pick(4) }, shrinkage, elastic)
+                } else {
+                    ([0.0; 4], [0.0; 4])
+                };
+                for f in 0..4 {
+                    block[f * w + row.x_lo + k] = h[f];
+                    block[(4 + f) * w + row.x_lo + k] = tl[f];
+                }
+            }
+        });
+        let per = &*per;
+        let mut out_rows = Vec::with_capacity(st.rows.len());
+        let mut rest = out;
+        for row in &st.rows {
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(row.count);
+            out_rows.push(head);
+            rest = tail;
+        }
+        out_rows.into_par_iter().zip(&st.rows).enumerate().for_each_init(Vec::new, |sums, (r, (o, row))| {
+            let l = row.count;
+            if l == 0 {
+                return;
+            }
+            sums.resize(4 * l, 0.0);
+            st.force_sums_row(r, per, disp, &grid.c_hg, &grid.mask, sums);
+            for k in 0..l {
+                let (i, x) = (row.first + k, row.x_lo + k);
+                let (acc, hg) = if grid.mask[r * w + x] != 0.0 {
+                    ([sums[k], sums[l + k]], [sums[2 * l + k], sums[3 * l + k]])
+                } else {
+                    ([0.0; 2], [0.0; 2])
+                };
+                let field = |f: usize| per[(8 * r + f) * w + x];
+                let hk = std::array::from_fn(field);
+                let tlk = std::array::from_fn(|f| field(4 + f));
+                o[k] = self.force_of(i, u[i], (hk, tlk), acc, hg, shrinkage, elastic);
+            }
+        });
+    }
+
+    /// The end of pass 2 for particle k, shared by both forms: the per-particle hourglass
+    /// term c_k H_k Σ_j ω x_kj, −T_k Σ_j g_kj and the spring of an inactive particle.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn force_of(
+        &self,
+        k: usize,
+        uk: [f64; 2],
+        (hk, tlk): ([f64; 4], [f64; 4]),
+        mut acc: [f64; 2],
+        mut hg: [f64; 2],
+        shrinkage: bool,
+        elastic: bool,
+    ) -> [f64; 2] {
+        let ck = self.c_hg[k];
+        let wx = self.wx[k];
+        hg[0] += ck * (hk[0] * wx[0] + hk[1] * wx[1]);
+        hg[1] += ck * (hk[2] * wx[0] + hk[3] * wx[1]);
+        // −T_k Σ_j g_kj = −(T_k L_k) Σ_j V_j ∇_k W_kj.
+        let gs = self.gsum[k];
+        acc[0] -= tlk[0] * gs[0] + tlk[1] * gs[1];
+        acc[1] -= tlk[2] * gs[0] + tlk[3] * gs[1];
+        let s = if elastic && !shrinkage { self.spring[k] } else { 0.0 };
+        [acc[0] + hg[0] + s * uk[0], acc[1] + hg[1] + s * uk[1]]
+    }
+
+    /// Pass 1 of [`Self::apply`] for active particle i from its pair sums: H_i and T_i L_i with
+    /// T_i = V σ_i − Q_i, Q_i = Σ_j w_ij δ_ij ⊗ x_ij.
+    #[inline(always)]
     fn particle_terms(
         &self,
         topo: &Topology,
         mat: &Materials,
-        u: &[[f64; 2]],
         i: usize,
+        PairSums { a, aw }: PairSums,
         shrinkage: bool,
         elastic: bool,
     ) -> ([f64; 4], [f64; 4]) {
-        if !self.active[i] {
-            return ([0.0; 4], [0.0; 4]);
-        }
         let v = topo.volume;
-        // One neighbour loop: A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij and Aω = Σ_j ω_ij (u_j − u_i) ⊗ x_ij.
-        let (mut a, mut aw) = ([0.0f64; 4], [0.0f64; 4]);
-        let ui = u[i];
-        for p in topo.offsets[i]..topo.offsets[i + 1] {
-            let g = self.pg[p];
-            let x = self.px[p];
-            let w = self.pw[p] as f64;
-            let uj = u[topo.nbrs[p] as usize];
-            let (dx, dy) = (uj[0] - ui[0], uj[1] - ui[1]);
-            let (gx, gy) = (g[0] as f64, g[1] as f64);
-            let (xx, xy) = (x[0] as f64, x[1] as f64);
-            a[0] += dx * gx;
-            a[1] += dx * gy;
-            a[2] += dy * gx;
-            a[3] += dy * gy;
-            let (wdx, wdy) = (w * dx, w * dy);
-            aw[0] += wdx * xx;
-            aw[1] += wdx * xy;
-            aw[2] += wdy * xx;
-            aw[3] += wdy * xy;
-        }
         // H = A Lᵀ.
         let l = self.l[i];
         let h = [
@@ -344,13 +514,15 @@ impl TotalLagrangian {
         (h, tl)
     }
 
-    /// The 2×2 diagonal blocks of K (elastic + hourglass + spring), for the preconditioner.
-    fn compute_diagonal(&mut self, topo: &Topology) {
+    /// The 2×2 diagonal blocks of K (elastic + hourglass + spring), for the preconditioner; with
+    /// `only`, just of the particles it marks (the others keep theirs).
+    fn compute_diagonal(&mut self, topo: &Topology, only: Option<&[bool]>) {
         let n = topo.n;
         let this = &*self;
-        let diag: Vec<[f64; 3]> = (0..n)
+        let diag: Vec<(usize, [f64; 3])> = (0..n)
             .into_par_iter()
             .with_min_len(256)
+            .filter(|&k| only.is_none_or(|o| o[k]))
             .map(|k| {
                 let mut d = [0.0f64; 3];
                 // K_kk = Σ_i V_i [(λ+μ) c cᵀ + μ |c|² I] over the rows i whose H_i involves u_k,
@@ -392,10 +564,13 @@ impl TotalLagrangian {
                 }
                 d[0] += hg + this.spring[k];
                 d[2] += hg + this.spring[k];
-                d
+                (k, d)
             })
             .collect();
-        self.diag = diag;
+        self.diag.resize(n, [0.0; 3]);
+        for (k, d) in diag {
+            self.diag[k] = d;
+        }
     }
 }
 
