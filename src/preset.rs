@@ -139,7 +139,7 @@ const KEYS: &[KeySpec] = &[
     KeySpec { path: "numerics.cg_max_iterations", ty: Ty::Int { min: 1, max: 10_000_000 }, default: Default::I(20_000), help: "implicit solve: iteration cap" },
     // Mechanics (SPEC §5–6).
     KeySpec { path: "mechanics.solver", ty: Ty::Str(MECHANICS_SOLVERS), default: Default::S("total_lagrangian_cg"), help: "quasi-static solver" },
-    KeySpec { path: "mechanics.tolerance", ty: float(0.0, 0.1, true, false), default: Default::F(1e-5), help: "equilibrium: relative residual force" },
+    KeySpec { path: "mechanics.tolerance", ty: float(0.0, 0.1, true, false), default: Default::F(1e-4), help: "equilibrium: relative residual force" },
     KeySpec { path: "mechanics.max_iterations", ty: Ty::Int { min: 1, max: 100_000_000 }, default: Default::I(50_000), help: "equilibrium: iteration budget per solve" },
     KeySpec { path: "mechanics.coarse_blocks", ty: Ty::Int { min: 0, max: 1000 }, default: Default::I(32), help: "blocks across the disk in the CG coarse space (0: block-Jacobi only)" },
     KeySpec { path: "mechanics.hourglass", ty: float(0.0, 100.0, false, false), default: Default::F(1.0), help: "hourglass penalty γ (total_lagrangian_cg)" },
