@@ -4,6 +4,8 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -28,11 +30,14 @@ pub struct BatchRequest {
     pub only: Vec<String>,
     pub force: bool,
     pub quiet: bool,
+    /// Schemes run at the same time, each on its share of the cores (at least 1).
+    pub jobs: usize,
 }
 
-/// Runs the schemes one after the other; stops (finishing the current run's files) once
-/// `stop()` is true. Returns each scheme's outcome.
-pub fn run_all(request: &BatchRequest, stop: &dyn Fn() -> bool) -> Result<Vec<(String, RunOutcome)>> {
+/// Runs the schemes, `jobs` at a time (each on its share of the cores); stops (finishing the
+/// current runs' files) once `stop()` is true, and starts no new run after an error. Returns
+/// each scheme's outcome, in table order.
+pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Result<Vec<(String, RunOutcome)>> {
     let names = if request.only.is_empty() { schemes() } else { request.only.clone() };
     std::fs::create_dir_all(&request.out_dir)
         .with_context(|| format!("--out {}: cannot create the directory", request.out_dir.display()))?;
@@ -49,53 +54,97 @@ pub fn run_all(request: &BatchRequest, stop: &dyn Fn() -> bool) -> Result<Vec<(S
         })
         .collect::<Result<_>>()?;
     let started = Instant::now();
-    let mut results = Vec::new();
-    for (k, preset) in presets.iter().enumerate() {
-        if stop() {
-            break;
+    let jobs = request.jobs.clamp(1, presets.len().max(1));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = (cores / jobs).max(1);
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<RunOutcome>>>> = presets.iter().map(|_| Mutex::new(None)).collect();
+    let worker = || -> Result<()> {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        loop {
+            let k = next.fetch_add(1, Ordering::SeqCst);
+            if k >= presets.len() || stop() || failed.load(Ordering::SeqCst) {
+                return Ok(());
+            }
+            let preset = &presets[k];
+            let outcome = pool.install(|| run_one(request, preset, stop));
+            match &outcome {
+                Ok(o) if !request.quiet => {
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    eprintln!("{}", progress_line(n, presets.len(), &preset.name, o));
+                }
+                Ok(_) => {}
+                Err(_) => failed.store(true, Ordering::SeqCst),
+            }
+            *slots[k].lock().expect("not poisoned") = Some(outcome);
         }
-        let file = |ext: &str| request.out_dir.join(format!("{}.{ext}", preset.name));
-        let outputs = Outputs {
-            sinks: SinkSpec { save: Some(file("rrd")), force: request.force, ..Default::default() },
-            summary: Some(file("json")),
-            png: Some(file("png")),
-            force: request.force,
-            quiet: true,
-            ..Default::default()
-        };
-        let outcome = app::execute(preset, &outputs, stop).with_context(|| format!("scheme {}", preset.name))?;
-        if !request.quiet {
-            let m = &outcome.final_metrics;
-            eprintln!(
-                "[{:>2}/{}] {:<3} {:>6.1} s  failed {:>5.2} %  {:>3} cracks  {:>6.0} mm  {:>2} dominant{}",
-                k + 1,
-                presets.len(),
-                preset.name,
-                outcome.timing.total.as_secs_f64(),
-                m.failed_fraction.unwrap_or(0.0) * 100.0,
-                m.crack_count.unwrap_or(0),
-                m.crack_length_mm.unwrap_or(0.0),
-                m.dominant_cracks.unwrap_or(0),
-                if outcome.status == RunStatus::Interrupted { "  (interrupted)" } else { "" }
-            );
-        }
-        results.push((preset.name.clone(), outcome));
+    };
+    if jobs == 1 {
+        worker()?;
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..jobs).map(|_| scope.spawn(worker)).collect();
+            handles.into_iter().try_for_each(|h| h.join().expect("a run-all worker panicked"))
+        })?;
     }
-    let md = markdown(&presets, &results, started.elapsed().as_secs_f64());
+    let mut results = Vec::new();
+    for (preset, slot) in presets.iter().zip(slots) {
+        match slot.into_inner().expect("not poisoned") {
+            Some(Ok(outcome)) => results.push((preset.name.clone(), outcome)),
+            Some(Err(e)) => return Err(e),
+            None => {} // not started: interrupted
+        }
+    }
+    let md = markdown(&presets, &results, started.elapsed().as_secs_f64(), jobs, threads);
     crate::export::write_atomically(&table, md.as_bytes())?;
     if !request.quiet {
         eprintln!(
-            "run-all: {} runs in {:.0} s; table in {}",
+            "run-all: {} runs in {:.0} s ({jobs} at a time, {threads} thread{} each); table in {}",
             results.len(),
             started.elapsed().as_secs_f64(),
+            if threads == 1 { "" } else { "s" },
             table.display()
         );
     }
     Ok(results)
 }
 
-fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64) -> String {
-    let mut md = format!("# All schemes ({} runs, {:.0} s)\n\n", results.len(), wall_s);
+/// One scheme to its recording, summary and picture.
+fn run_one(request: &BatchRequest, preset: &Preset, stop: &dyn Fn() -> bool) -> Result<RunOutcome> {
+    let file = |ext: &str| request.out_dir.join(format!("{}.{ext}", preset.name));
+    let outputs = Outputs {
+        sinks: SinkSpec { save: Some(file("rrd")), force: request.force, ..Default::default() },
+        summary: Some(file("json")),
+        png: Some(file("png")),
+        force: request.force,
+        quiet: true,
+        ..Default::default()
+    };
+    app::execute(preset, &outputs, stop).with_context(|| format!("scheme {}", preset.name))
+}
+
+fn progress_line(n: usize, of: usize, name: &str, outcome: &RunOutcome) -> String {
+    let m = &outcome.final_metrics;
+    format!(
+        "[{n:>2}/{of}] {name:<3} {:>6.1} s  failed {:>5.2} %  {:>3} cracks  {:>6.0} mm  {:>2} dominant{}",
+        outcome.timing.total.as_secs_f64(),
+        m.failed_fraction.unwrap_or(0.0) * 100.0,
+        m.crack_count.unwrap_or(0),
+        m.crack_length_mm.unwrap_or(0.0),
+        m.dominant_cracks.unwrap_or(0),
+        if outcome.status == RunStatus::Interrupted { "  (interrupted)" } else { "" }
+    )
+}
+
+fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64, jobs: usize, threads: usize) -> String {
+    let mut md = format!(
+        "# All schemes ({} runs, {:.0} s; {jobs} at a time, {threads} thread{} each)\n\n",
+        results.len(),
+        wall_s,
+        if threads == 1 { "" } else { "s" }
+    );
     md.push_str("| scheme | varies | particles failed (%) | cracks | crack length (mm) | dominant | steps | equilibria | wall (s) |\n");
     md.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for (name, o) in results {

@@ -111,6 +111,10 @@ enum Command {
         /// Override a preset key in every run (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Schemes run at the same time, sharing the cores (1: one after the other, each on
+        /// all cores).
+        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64))]
+        jobs: u16,
         #[command(flatten)]
         common: BatchArgs,
     },
@@ -240,7 +244,7 @@ fn main() -> ExitCode {
             };
             workbench::study::run(&options).map(|_| RunStatus::Completed)
         }
-        Some(Command::RunAll { out, only, set, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
+        Some(Command::RunAll { out, only, set, jobs, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
             let overrides = set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>();
             overrides.map_err(anyhow::Error::from).and_then(|overrides| {
                 let request = workbench::batch::BatchRequest {
@@ -250,6 +254,7 @@ fn main() -> ExitCode {
                     only,
                     force,
                     quiet,
+                    jobs: jobs as usize,
                 };
                 let results = workbench::batch::run_all(&request, &|| stop.load(Ordering::SeqCst))?;
                 let interrupted = results.iter().any(|(_, o)| o.status == RunStatus::Interrupted);

@@ -36,3 +36,32 @@ fn run_all_refuses_an_unknown_scheme_before_running_anything() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("Z9"), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!dir.path().join("A1.rrd").exists());
 }
+
+/// Schemes run side by side (each on its share of the cores) give the same numbers as one
+/// after the other on all cores: the solver's reductions do not depend on the thread count.
+#[test]
+fn parallel_jobs_give_the_same_results() {
+    let run = |jobs: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = common::workbench()
+            .args(["run-all", "--only", "A1,C4", "--set", "geometry.dx_mm=2.5", "--set", "drying.t_end_days=3"])
+            .args(["--jobs", jobs, "--out"])
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{stderr}");
+        let steps =
+            ["A1", "C4"].map(|name| common::read_json(&dir.path().join(format!("{name}.json")))["steps"].clone());
+        (steps, stderr)
+    };
+    let (one, _) = run("1");
+    let (two, stderr) = run("2");
+    assert!(stderr.contains("2 at a time, 1 thread each") || stderr.contains("2 at a time, "), "{stderr}");
+    for (a, b) in one.iter().zip(&two) {
+        assert!(a.as_array().is_some_and(|s| s.len() > 2), "{a}");
+        assert_eq!(a, b, "the same scheme gave different steps with --jobs 2");
+    }
+    let failed = one[1].as_array().unwrap().last().unwrap()["failed_fraction"].as_f64().unwrap();
+    assert!(failed > 0.0, "C4 cracks within 3 days at this resolution, so the comparison covers failure rounds");
+}

@@ -80,8 +80,9 @@ pub fn pcg_with(
             break;
         }
         let alpha = rz / pq;
-        // The updates and the new residual norm in one pass.
-        let r2: f64 = x
+        // The updates and the new residual norm in one pass (summed per chunk, then in order,
+        // as in `dot`).
+        let r2: Vec<f64> = x
             .par_chunks_mut(CHUNK)
             .zip(r.par_chunks_mut(CHUNK))
             .zip(p.par_chunks(CHUNK).zip(q.par_chunks(CHUNK)))
@@ -94,9 +95,9 @@ pub fn pcg_with(
                 }
                 sum
             })
-            .sum();
+            .collect();
         iterations += 1;
-        residual = r2.sqrt();
+        residual = r2.iter().sum::<f64>().sqrt();
         precondition(&r, &mut z);
         let rz_new = dot(&r, &z);
         let beta = rz_new / rz;

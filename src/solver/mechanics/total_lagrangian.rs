@@ -12,10 +12,11 @@
 //! modes) that conjugate gradients solve. Free shrinkage u = −(1+ν)αΔh x has H exact, δ = 0 and
 //! σ = 0, hence is reproduced exactly.
 //!
-//! The hot loop reads per pair only a neighbour index and 20 bytes of f32 geometry
-//! (V_j ∇_i W_ij, x_ij, W_ij / r_ij²); everything per particle is f64. Because the reverse pair
-//! has the negated gradient and separation (uniform volumes), the force pass needs no reverse
-//! index.
+//! Two forms of the same operator: on the lattice (the default, [`super::lattice`]) the pair
+//! geometry comes from one stencil table and sweeps of a padded grid; otherwise the hot loop
+//! reads per pair a neighbour index and 20 bytes of f32 geometry (V_j ∇_i W_ij, x_ij,
+//! W_ij / r_ij²). Everything per particle is f64. Because the reverse pair has the negated
+//! gradient and separation (uniform volumes), the force pass needs no reverse index.
 
 use rayon::prelude::*;
 
