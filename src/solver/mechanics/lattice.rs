@@ -186,14 +186,21 @@ impl LatticeStencil {
     }
 
     /// Sets the pair geometry of `topo` to the stencil's, so that the per-pair arrays built
-    /// from it hold the same numbers as the stencil (the changes are at rounding level).
+    /// from it hold the same numbers as the stencil (the changes are at rounding level; the
+    /// pairs at the edge of the support that the stencil leaves out become exact zeros).
     pub(super) fn snap(&self, topo: &mut Topology) {
         for (p, e) in self.entry_of_pair.iter().enumerate() {
-            if let Some(e) = e {
-                let (_, g, s, w) = self.exact[*e as usize];
-                topo.grad_raw[p] = g;
-                topo.sep[p] = s;
-                topo.w[p] = w;
+            match e {
+                Some(e) => {
+                    let (_, g, s, w) = self.exact[*e as usize];
+                    topo.grad_raw[p] = g;
+                    topo.sep[p] = s;
+                    topo.w[p] = w;
+                }
+                None => {
+                    topo.grad_raw[p] = [0.0; 2];
+                    topo.w[p] = 0.0;
+                }
             }
         }
     }
