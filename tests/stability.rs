@@ -4,7 +4,7 @@
 //! displacements bounded by dx.
 //!
 //! Most run at dx = 1 mm (7,845 particles) to fit CI: at the default 0.5 mm C4 alone needs
-//! ~1,200 equilibria and ten minutes (measured; it passes). D1 at full resolution is checked in
+//! ~1,150 equilibria and about two minutes (measured; it passes). D1 at full resolution is checked in
 //! `tests/cracking.rs`.
 
 mod common;
