@@ -31,14 +31,12 @@ pub(super) struct Coarse {
     factor: Vec<f64>,
     size: usize,
     bandwidth: usize,
-    /// Modes per block (see [`RIGID_MODES`]).
-    modes: usize,
 }
 
-/// The coarse space holds each block's rigid motions. Adding its three linear (strain) modes
-/// (`mode` knows them) was measured on D1 to save about 30 % of the iterations, but the six-mode
-/// coarse solve costs four times as much, and per solve it came out no faster.
-const RIGID_MODES: usize = 3;
+/// The coarse space holds each block's three rigid motions. Adding its three linear (strain)
+/// modes was measured on D1 to save about 30 % of the iterations, but the six-mode factor no
+/// longer fits in cache and per solve it came out no faster.
+const MODES: usize = 3;
 
 impl Coarse {
     /// Blocks of `side` × `side` lattice spacings, at least as wide as the reach of K (twice
@@ -46,7 +44,6 @@ impl Coarse {
     /// block reaches only its 3×3 neighbourhood — which the colouring and the band assume.
     /// (At the default h = 1.3 dx the reach is 5.2 dx; at h = 2 dx it is 8 dx.)
     pub(super) fn new(topo: &Topology, side: usize) -> Self {
-        let modes = RIGID_MODES;
         let support = topo.sep.iter().map(|s| s[0].hypot(s[1])).fold(0.0, f64::max);
         let reach = (2.0 * support / topo.dx - 1e-9).ceil() as usize;
         let h = side.max(reach).max(6) as f64 * topo.dx;
@@ -104,9 +101,9 @@ impl Coarse {
         let bandwidth = owner
             .iter()
             .enumerate()
-            .flat_map(|(b, o)| o.iter().flatten().map(move |&c| (b.abs_diff(c as usize) + 1) * modes))
+            .flat_map(|(b, o)| o.iter().flatten().map(move |&c| (b.abs_diff(c as usize) + 1) * MODES))
             .max()
-            .unwrap_or(modes);
+            .unwrap_or(MODES);
         let local = topo
             .pos
             .iter()
@@ -121,9 +118,8 @@ impl Coarse {
             cell,
             owner,
             factor: Vec::new(),
-            size: blocks * modes,
+            size: blocks * MODES,
             bandwidth,
-            modes,
         }
     }
 
@@ -131,14 +127,10 @@ impl Coarse {
     /// the rotation about the block centre (scaled by 1/dx to keep the modes comparable).
     #[inline]
     fn mode(&self, i: usize, m: usize) -> [f64; 2] {
-        let [lx, ly] = self.local[i];
         match m {
             0 => [1.0, 0.0],
             1 => [0.0, 1.0],
-            2 => [-ly, lx],
-            3 => [lx, 0.0],
-            4 => [0.0, ly],
-            _ => [ly, lx],
+            _ => [-self.local[i][1], self.local[i][0]],
         }
     }
 
@@ -152,7 +144,7 @@ impl Coarse {
         let mut response = vec![[0.0; 2]; n];
         for colour in 0..9usize {
             let chosen = |b: usize| colour_of(self.cell[b]) == colour;
-            for m in 0..self.modes {
+            for m in 0..MODES {
                 for i in 0..n {
                     let b = self.block_of[i] as usize;
                     probe[i] = if chosen(b) { self.mode(i, m) } else { [0.0; 2] };
@@ -167,9 +159,9 @@ impl Coarse {
                     }
                     let bi = self.block_of[i] as usize;
                     let Some(b) = self.owner[bi][colour] else { continue };
-                    let col = b as usize * self.modes + m;
-                    for m2 in 0..self.modes {
-                        let row = bi * self.modes + m2;
+                    let col = b as usize * MODES + m;
+                    for m2 in 0..MODES {
+                        let row = bi * MODES + m2;
                         if row < col {
                             continue; // the upper triangle mirrors the lower
                         }
@@ -192,32 +184,28 @@ impl Coarse {
     /// The two-level preconditioner: z = J r + Z (Z^T K Z)⁻¹ Z^T r, with J the block-Jacobi
     /// inverse `jacobi` ([xx, xy, yy] per particle), in one pass over the particles.
     pub(super) fn precondition(&self, jacobi: &[[f64; 3]], r: &[[f64; 2]], z: &mut [[f64; 2]]) {
-        let modes = self.modes;
-        let rc: Vec<f64> = (0..self.size / modes)
+        // Z^T r, the three rigid modes of `mode` spelled out (this runs every CG iteration).
+        let rc: Vec<f64> = (0..self.size / MODES)
             .into_par_iter()
             .with_min_len(16)
             .flat_map_iter(|b| {
-                let mut sums = [0.0f64; 6];
+                let (mut tx, mut ty, mut rot) = (0.0, 0.0, 0.0);
                 for &i in &self.members[self.members_start[b]..self.members_start[b + 1]] {
-                    let ri = r[i as usize];
-                    for (m, sum) in sums.iter_mut().enumerate().take(modes) {
-                        let z = self.mode(i as usize, m);
-                        *sum += z[0] * ri[0] + z[1] * ri[1];
-                    }
+                    let (ri, l) = (r[i as usize], self.local[i as usize]);
+                    tx += ri[0];
+                    ty += ri[1];
+                    rot += -l[1] * ri[0] + l[0] * ri[1];
                 }
-                sums.into_iter().take(modes)
+                [tx, ty, rot]
             })
             .collect();
         let x = band_solve(&self.factor, self.size, self.bandwidth, rc);
         z.par_iter_mut().with_min_len(1024).enumerate().for_each(|(i, zi)| {
             let (j, ri) = (jacobi[i], r[i]);
             *zi = [j[0] * ri[0] + j[1] * ri[1], j[1] * ri[0] + j[2] * ri[1]];
-            let k = self.block_of[i] as usize * modes;
-            for m in 0..modes {
-                let v = self.mode(i, m);
-                zi[0] += x[k + m] * v[0];
-                zi[1] += x[k + m] * v[1];
-            }
+            let (k, l) = (self.block_of[i] as usize * MODES, self.local[i]);
+            zi[0] += x[k] - l[1] * x[k + 2];
+            zi[1] += x[k + 1] + l[0] * x[k + 2];
         });
     }
 }

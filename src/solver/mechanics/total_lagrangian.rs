@@ -260,7 +260,12 @@ impl TotalLagrangian {
             a[2] += dy * gx;
             a[3] += dy * gy;
         }
-        // H = A Lᵀ.
+        self.corrected(i, a)
+    }
+
+    /// H = A Lᵀ: the corrected displacement gradient of particle i from its raw sum A.
+    #[inline(always)]
+    fn corrected(&self, i: usize, a: [f64; 4]) -> [f64; 4] {
         let l = self.l[i];
         [a[0] * l[0] + a[1] * l[1], a[0] * l[2] + a[1] * l[3], a[2] * l[0] + a[3] * l[1], a[2] * l[2] + a[3] * l[3]]
     }
@@ -477,14 +482,7 @@ impl TotalLagrangian {
         elastic: bool,
     ) -> ([f64; 4], [f64; 4]) {
         let v = topo.volume;
-        // H = A Lᵀ.
-        let l = self.l[i];
-        let h = [
-            a[0] * l[0] + a[1] * l[1],
-            a[0] * l[2] + a[1] * l[3],
-            a[2] * l[0] + a[3] * l[1],
-            a[2] * l[2] + a[3] * l[3],
-        ];
+        let (h, l) = (self.corrected(i, a), self.l[i]);
         let mut t = if elastic {
             let s = stress(mat, i, h, shrinkage);
             [v * s[0], v * s[2], v * s[2], v * s[1]]
