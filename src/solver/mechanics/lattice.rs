@@ -219,72 +219,37 @@ fn wide_vectors() -> bool {
 }
 
 impl LatticeStencil {
-    /// Pass 1 of the operator along grid row `r`: for each particle of the row, the sums
-    /// A = Σ_s m_j (u_j − u_i) ⊗ g_s and Aω = Σ_s ω_s m_j (u_j − u_i) ⊗ x_s, into
-    /// `sums[f·count + k]` (f: A row-major, then Aω). `disp` holds u (2 components), `mask`
-    /// the cell masks (1 component).
-    pub(super) fn pair_sums_row(&self, r: usize, disp: &[f64], mask: &[f64], sums: &mut [f64]) {
+    /// Runs `f` compiled for 256-bit vectors where this CPU has them (AVX2, checked when the
+    /// stencil was built): `f` and the `#[inline(always)]` row sweeps and tails it calls are
+    /// inlined into a function compiled with AVX2, so their loops vectorise four cells wide.
+    #[inline(always)]
+    pub(super) fn vectorised<R>(&self, f: impl FnOnce() -> R) -> R {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
             // SAFETY: the CPU has AVX2 (checked when the stencil was built).
-            return unsafe { pair_sums_row_avx2(self, r, disp, mask, sums) };
+            return unsafe { run_avx2(f) };
         }
-        pair_sums_row_body(self, r, disp, mask, sums)
-    }
-
-    /// Pass 2 along grid row `r`: for each particle k of the row, Σ_s −(T L)_j g_s and the
-    /// hourglass sum Σ_s ω_s [(c_j + c_k m_j)(u_k − u_j) + c_j H_j x_s], into
-    /// `sums[f·count + k]` (f: the two force components, then the two hourglass ones). `per`
-    /// holds pass 1's H and T L (8 components), `c_hg` the hourglass factors.
-    pub(super) fn force_sums_row(
-        &self,
-        r: usize,
-        per: &[f64],
-        disp: &[f64],
-        c_hg: &[f64],
-        mask: &[f64],
-        sums: &mut [f64],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if self.wide {
-            // SAFETY: the CPU has AVX2 (checked when the stencil was built).
-            return unsafe { force_sums_row_avx2(self, r, per, disp, c_hg, mask, sums) };
-        }
-        force_sums_row_body(self, r, per, disp, c_hg, mask, sums)
+        f()
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn pair_sums_row_avx2(st: &LatticeStencil, r: usize, disp: &[f64], mask: &[f64], sums: &mut [f64]) {
-    pair_sums_row_body(st, r, disp, mask, sums)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn force_sums_row_avx2(
-    st: &LatticeStencil,
-    r: usize,
-    per: &[f64],
-    disp: &[f64],
-    c_hg: &[f64],
-    mask: &[f64],
-    sums: &mut [f64],
-) {
-    force_sums_row_body(st, r, per, disp, c_hg, mask, sums)
+unsafe fn run_avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
 }
 
 /// Start of component f of row r's run in a row-blocked field of `fields` components, shifted
 /// by the lattice offset o.
 #[inline(always)]
-fn at(st: &LatticeStencil, fields: usize, r: usize, f: usize, o: [isize; 2]) -> usize {
+pub(super) fn at(st: &LatticeStencil, fields: usize, r: usize, f: usize, o: [isize; 2]) -> usize {
     let w = st.width as isize;
     let row = st.rows[r];
     ((r as isize + o[1]) * fields as isize * w + f as isize * w + row.x_lo as isize + o[0]) as usize
 }
 
 /// Splits the first K·len values of `data` into K consecutive mutable slices of length `len`.
-fn split_mut<const K: usize>(data: &mut [f64], len: usize) -> [&mut [f64]; K] {
+pub(super) fn split_mut<const K: usize>(data: &mut [f64], len: usize) -> [&mut [f64]; K] {
     let mut rest = &mut data[..K * len];
     std::array::from_fn(|_| {
         let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
@@ -295,10 +260,15 @@ fn split_mut<const K: usize>(data: &mut [f64], len: usize) -> [&mut [f64]; K] {
 
 // The sweeps walk the stencil in the outer loop and the row's cells in the inner one, whose
 // iterations are independent and vectorise. (Keeping blocks of cells' sums in registers
-// across the stencil instead was measured: no faster on two threads, 25 % slower on one.)
+// across the stencil instead was measured: no faster on two threads, 25 % slower on one; so
+// was sweeping a row in tiles of 64 cells to keep the neighbour rows in L1: 10–20 % slower.)
 
+/// Pass 1 of the operator along grid row `r`: for each particle of the row, the sums
+/// A = Σ_s m_j (u_j − u_i) ⊗ g_s and Aω = Σ_s ω_s m_j (u_j − u_i) ⊗ x_s, into
+/// `sums[f·count + k]` (f: A row-major, then Aω). `disp` holds u (2 components), `mask` the
+/// cell masks (1 component). Call it inside [`LatticeStencil::vectorised`].
 #[inline(always)]
-fn pair_sums_row_body(st: &LatticeStencil, r: usize, disp: &[f64], mask: &[f64], sums: &mut [f64]) {
+pub(super) fn pair_sums_row(st: &LatticeStencil, r: usize, disp: &[f64], mask: &[f64], sums: &mut [f64]) {
     let l = st.rows[r].count;
     sums[..8 * l].fill(0.0);
     let [a0, a1, a2, a3, b0, b1, b2, b3] = split_mut::<8>(sums, l);
@@ -324,8 +294,13 @@ fn pair_sums_row_body(st: &LatticeStencil, r: usize, disp: &[f64], mask: &[f64],
     }
 }
 
+/// Pass 2 along grid row `r`: for each particle k of the row, Σ_s −(T L)_j g_s and the
+/// hourglass sum Σ_s ω_s [(c_j + c_k m_j)(u_k − u_j) + c_j H_j x_s], into
+/// `sums[f·count + k]` (f: the two force components, then the two hourglass ones). `per`
+/// holds pass 1's H and T L (8 components), `c_hg` the hourglass factors. Call it inside
+/// [`LatticeStencil::vectorised`].
 #[inline(always)]
-fn force_sums_row_body(
+pub(super) fn force_sums_row(
     st: &LatticeStencil,
     r: usize,
     per: &[f64],

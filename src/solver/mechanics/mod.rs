@@ -19,6 +19,13 @@
 //! Both add the same hourglass penalty against zero-energy modes (SPEC §6) and remove the
 //! free body's rigid motion after each solve.
 
+/// Re-slices each named slice to exactly `len` values (`mut`: mutably), so that a loop over
+/// `0..len` indexing them runs without bounds checks and vectorises.
+macro_rules! exactly {
+    ($len:expr; mut $($v:ident),+) => { $(let $v = &mut $v[..$len];)+ };
+    ($len:expr; $($v:ident),+) => { $(let $v = &$v[..$len];)+ };
+}
+
 mod coarse;
 mod dynamic_relaxation;
 mod lattice;

@@ -20,7 +20,7 @@
 
 use rayon::prelude::*;
 
-use super::lattice::LatticeStencil;
+use super::lattice::{self, LatticeStencil};
 use super::{Materials, Topology};
 use crate::solver::linalg::CHUNK;
 
@@ -76,6 +76,23 @@ struct Grid {
     /// Reused per-cell buffers of the displacement (2 components) and of pass 1's H and T L
     /// (8 components); empty cells stay 0.
     scratch: std::sync::Mutex<(Vec<f64>, Vec<f64>)>,
+    /// The per-particle data the row tails read, as structure of arrays in particle order (a
+    /// grid row's particles are one run of them), so that the tails vectorise like the sweeps.
+    tails: TailFields,
+}
+
+/// Per-particle operator data in structure-of-arrays form, copies of [`TotalLagrangian`]'s
+/// (zero where inactive, like them) and of the Lamé constants.
+struct TailFields {
+    /// L as [xx, xy, yx, yy].
+    l: [Vec<f64>; 4],
+    lambda: Vec<f64>,
+    mu: Vec<f64>,
+    /// Σ_j (W_ij / r²) x ⊗ x as [xx, xy, yy], Σ_j (W_ij / r²) x, Σ_j V_j ∇_i W_ij.
+    wxx: [Vec<f64>; 3],
+    wx: [Vec<f64>; 2],
+    gsum: [Vec<f64>; 2],
+    spring: Vec<f64>,
 }
 
 /// The sums of pass 1 over a particle's pairs: A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij and
@@ -126,6 +143,15 @@ impl TotalLagrangian {
                 c_hg: vec![0.0; stencil.cells],
                 scratch: std::sync::Mutex::new((vec![0.0; 2 * stencil.cells], vec![0.0; 8 * stencil.cells])),
                 stencil,
+                tails: TailFields {
+                    l: std::array::from_fn(|_| vec![0.0; n]),
+                    lambda: topo.elastic.iter().map(|e| e.lambda).collect(),
+                    mu: topo.elastic.iter().map(|e| e.mu).collect(),
+                    wxx: std::array::from_fn(|_| vec![0.0; n]),
+                    wx: std::array::from_fn(|_| vec![0.0; n]),
+                    gsum: std::array::from_fn(|_| vec![0.0; n]),
+                    spring: vec![0.0; n],
+                },
             }),
             use_lattice: true,
         };
@@ -230,6 +256,18 @@ impl TotalLagrangian {
                 let cell = grid.stencil.cell_of[i] as usize;
                 grid.mask[cell] = if intact[i] { 1.0 } else { 0.0 };
                 grid.c_hg[cell] = c;
+                let t = &mut grid.tails;
+                for f in 0..4 {
+                    t.l[f][i] = l[f];
+                }
+                for f in 0..3 {
+                    t.wxx[f][i] = wxx[f];
+                }
+                for f in 0..2 {
+                    t.wx[f][i] = wx[f];
+                    t.gsum[f][i] = gsum[f];
+                }
+                t.spring[i] = self.spring[i];
             }
         }
         // K_kk reads the rows of k and of its neighbours: one more ring than `touched`.
@@ -392,26 +430,47 @@ impl TotalLagrangian {
             }
         });
         let disp = &*disp;
+        let tails = &grid.tails;
+        // The tails' flags as factors, so that their loops have no branches: the volume where
+        // the elastic stress counts, 1 where σ_s does, and 1 where an inactive particle's spring
+        // does (see `particle_terms` and `force_of`, which they follow term for term).
+        let volume = if elastic { topo.volume } else { 0.0 };
+        let with_shrinkage = if shrinkage { 1.0 } else { 0.0 };
+        let with_spring = if elastic && !shrinkage { 1.0 } else { 0.0 };
         per.par_chunks_mut(8 * w).zip(&st.rows).enumerate().for_each_init(Vec::new, |sums, (r, (block, row))| {
             let l = row.count;
             if l == 0 {
                 return;
             }
             sums.resize(8 * l, 0.0);
-            st.pair_sums_row(r, disp, &grid.mask, sums);
-            for k in 0..l {
-                let i = row.first + k;
-                let (h, tl) = if self.active[i] {
-                    let pick = |f: usize| std::array::from_fn(|c| sums[(f + c) * l + k]);
-                    self.particle_terms(topo, mat, i, PairSums { a: pick(0), aw: pick(4) }, shrinkage, elastic)
-                } else {
-                    ([0.0; 4], [0.0; 4])
-                };
-                for f in 0..4 {
-                    block[f * w + row.x_lo + k] = h[f];
-                    block[(4 + f) * w + row.x_lo + k] = tl[f];
-                }
-            }
+            st.vectorised(
+                #[inline(always)]
+                move || {
+                    lattice::pair_sums_row(st, r, disp, &grid.mask, sums);
+                    let span = row.first..row.first + l;
+                    let c = &grid.c_hg[lattice::at(st, 1, r, 0, [0, 0])..][..l];
+                    let [l0, l1, l2, l3] = tails.l.each_ref().map(|v| &v[span.clone()]);
+                    let [m0, m1, m2] = tails.wxx.each_ref().map(|v| &v[span.clone()]);
+                    let [h0, h1, h2, h3, t0, t1, t2, t3] = {
+                        let mut fields = block.chunks_mut(w).map(|f| &mut f[row.x_lo..][..l]);
+                        std::array::from_fn(|_| fields.next().expect("8 fields"))
+                    };
+                    stress_terms_row(
+                        sums,
+                        [l0, l1, l2, l3, &tails.lambda[span.clone()], &tails.mu[span.clone()], c, m0, m1, m2],
+                        &mat.shrinkage_stress[span],
+                        (volume, with_shrinkage),
+                        h0,
+                        h1,
+                        h2,
+                        h3,
+                        t0,
+                        t1,
+                        t2,
+                        t3,
+                    );
+                },
+            );
         });
         let per = &*per;
         let mut out_rows = Vec::with_capacity(st.rows.len());
@@ -427,19 +486,30 @@ impl TotalLagrangian {
                 return;
             }
             sums.resize(4 * l, 0.0);
-            st.force_sums_row(r, per, disp, &grid.c_hg, &grid.mask, sums);
-            for k in 0..l {
-                let (i, x) = (row.first + k, row.x_lo + k);
-                let (acc, hg) = if grid.mask[r * w + x] != 0.0 {
-                    ([sums[k], sums[l + k]], [sums[2 * l + k], sums[3 * l + k]])
-                } else {
-                    ([0.0; 2], [0.0; 2])
-                };
-                let field = |f: usize| per[(8 * r + f) * w + x];
-                let hk = std::array::from_fn(field);
-                let tlk = std::array::from_fn(|f| field(4 + f));
-                o[k] = self.force_of(i, u[i], (hk, tlk), acc, hg, shrinkage, elastic);
-            }
+            st.vectorised(#[inline(always)]
+            move || {
+                lattice::force_sums_row(st, r, per, disp, &grid.c_hg, &grid.mask, sums);
+                let span = row.first..row.first + l;
+                let own = |fields: usize, f: usize| lattice::at(st, fields, r, f, [0, 0]);
+                let (m, ck) = (&grid.mask[own(1, 0)..][..l], &grid.c_hg[own(1, 0)..][..l]);
+                let (ux, uy) = (&disp[own(2, 0)..][..l], &disp[own(2, 1)..][..l]);
+                let [h0, h1, h2, h3, t0, t1, t2, t3] = std::array::from_fn(|f| &per[own(8, f)..][..l]);
+                let [wx0, wx1] = tails.wx.each_ref().map(|v| &v[span.clone()]);
+                let [gs0, gs1] = tails.gsum.each_ref().map(|v| &v[span.clone()]);
+                let spring = &tails.spring[span.clone()];
+                let [f0, f1, q0, q1] = std::array::from_fn(|f| &sums[f * l..][..l]);
+                exactly!(l; m, ck, ux, uy, h0, h1, h2, h3, t0, t1, t2, t3, wx0, wx1, gs0, gs1, spring, f0, f1, q0, q1);
+                exactly!(l; mut o);
+                for k in 0..l {
+                    // A failed particle (mask 0) keeps none of its pair sums; then as `force_of`.
+                    let hg0 = q0[k] * m[k] + ck[k] * (h0[k] * wx0[k] + h1[k] * wx1[k]);
+                    let hg1 = q1[k] * m[k] + ck[k] * (h2[k] * wx0[k] + h3[k] * wx1[k]);
+                    let acc0 = f0[k] * m[k] - (t0[k] * gs0[k] + t1[k] * gs1[k]);
+                    let acc1 = f1[k] * m[k] - (t2[k] * gs0[k] + t3[k] * gs1[k]);
+                    let s = with_spring * spring[k];
+                    o[k] = [acc0 + hg0 + s * ux[k], acc1 + hg1 + s * uy[k]];
+                }
+            });
         });
     }
 
@@ -570,6 +640,60 @@ impl TotalLagrangian {
         for (k, d) in diag {
             self.diag[k] = d;
         }
+    }
+}
+
+/// Pass 1's per-particle tail along one grid row of the lattice operator, as
+/// [`TotalLagrangian::particle_terms`] term for term: from the pair sums (A, Aω) of each
+/// particle to H (into h0..h3) and T L (into t0..t3). `fields` holds per particle L (4), λ, μ,
+/// the hourglass factor c and Σ ω x ⊗ x (3); `scale` is (V where the elastic stress counts
+/// else 0, 1 where σ_s does else 0). An inactive particle has L = 0, hence H = 0 and T L = 0.
+/// (The outputs are separate parameters so that the compiler knows they do not overlap the
+/// inputs: the loop then vectorises.)
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn stress_terms_row(
+    sums: &[f64],
+    fields: [&[f64]; 10],
+    shrinkage_stress: &[f64],
+    (volume, with_shrinkage): (f64, f64),
+    h0: &mut [f64],
+    h1: &mut [f64],
+    h2: &mut [f64],
+    h3: &mut [f64],
+    t0: &mut [f64],
+    t1: &mut [f64],
+    t2: &mut [f64],
+    t3: &mut [f64],
+) {
+    let l = h0.len();
+    let [a0, a1, a2, a3, b0, b1, b2, b3] = std::array::from_fn(|f| &sums[f * l..][..l]);
+    let [l0, l1, l2, l3, lam, mu, c, m0, m1, m2] = fields;
+    let ss = shrinkage_stress;
+    exactly!(l; a0, a1, a2, a3, b0, b1, b2, b3, l0, l1, l2, l3, lam, mu, ss, c, m0, m1, m2);
+    exactly!(l; mut h0, h1, h2, h3, t0, t1, t2, t3);
+    for k in 0..l {
+        // H = A Lᵀ.
+        let hxx = a0[k] * l0[k] + a1[k] * l1[k];
+        let hxy = a0[k] * l2[k] + a1[k] * l3[k];
+        let hyx = a2[k] * l0[k] + a3[k] * l1[k];
+        let hyy = a2[k] * l2[k] + a3[k] * l3[k];
+        // Plane-strain stress (SPEC §5), as `stress`.
+        let tr = hxx + hyy;
+        let s = with_shrinkage * ss[k];
+        let sxx = lam[k] * tr + 2.0 * mu[k] * hxx + s;
+        let syy = lam[k] * tr + 2.0 * mu[k] * hyy + s;
+        let sxy = 2.0 * mu[k] * (0.5 * (hxy + hyx));
+        // T = V σ − c Q with Q = Aω − H Σ ω x ⊗ x.
+        let txx = volume * sxx - c[k] * (b0[k] - (hxx * m0[k] + hxy * m1[k]));
+        let txy = volume * sxy - c[k] * (b1[k] - (hxx * m1[k] + hxy * m2[k]));
+        let tyx = volume * sxy - c[k] * (b2[k] - (hyx * m0[k] + hyy * m1[k]));
+        let tyy = volume * syy - c[k] * (b3[k] - (hyx * m1[k] + hyy * m2[k]));
+        (h0[k], h1[k], h2[k], h3[k]) = (hxx, hxy, hyx, hyy);
+        t0[k] = txx * l0[k] + txy * l2[k];
+        t1[k] = txx * l1[k] + txy * l3[k];
+        t2[k] = tyx * l0[k] + tyy * l2[k];
+        t3[k] = tyx * l1[k] + tyy * l3[k];
     }
 }
 
