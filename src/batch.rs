@@ -30,11 +30,11 @@ pub struct BatchRequest {
     pub only: Vec<String>,
     pub force: bool,
     pub quiet: bool,
-    /// Schemes run at the same time, each on its share of the cores (at least 1).
+    /// Schemes run at the same time, all sharing the cores (at least 1).
     pub jobs: usize,
 }
 
-/// Runs the schemes, `jobs` at a time (each on its share of the cores); stops (finishing the
+/// Runs the schemes, `jobs` at a time (sharing the cores); stops (finishing the
 /// current runs' files) once `stop()` is true, and starts no new run after an error. Returns
 /// each scheme's outcome, in table order.
 pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Result<Vec<(String, RunOutcome)>> {
@@ -55,14 +55,17 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
         .collect::<Result<_>>()?;
     let started = Instant::now();
     let jobs = request.jobs.clamp(1, presets.len().max(1));
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = (cores / jobs).max(1);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // One pool of all the cores, shared by the runs in progress: each run's parallel loops
+    // split across whatever threads are free, so while `jobs` runs go on each keeps about its
+    // share, and once the queue is empty the last runs get the idle cores (with a pool per run,
+    // a core sat idle through the last run).
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let done = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<Result<RunOutcome>>>> = presets.iter().map(|_| Mutex::new(None)).collect();
     let worker = || -> Result<()> {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         loop {
             let k = next.fetch_add(1, Ordering::SeqCst);
             if k >= presets.len() || stop() || failed.load(Ordering::SeqCst) {
@@ -101,7 +104,7 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
     crate::export::write_atomically(&table, md.as_bytes())?;
     if !request.quiet {
         eprintln!(
-            "run-all: {} runs in {:.0} s ({jobs} at a time, {threads} thread{} each); table in {}",
+            "run-all: {} runs in {:.0} s ({jobs} at a time on {threads} shared thread{}); table in {}",
             results.len(),
             started.elapsed().as_secs_f64(),
             if threads == 1 { "" } else { "s" },
@@ -140,25 +143,31 @@ fn progress_line(n: usize, of: usize, name: &str, outcome: &RunOutcome) -> Strin
 
 fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64, jobs: usize, threads: usize) -> String {
     let mut md = format!(
-        "# All schemes ({} runs, {:.0} s; {jobs} at a time, {threads} thread{} each)\n\n",
+        "# All schemes ({} runs, {:.0} s; {jobs} at a time on {threads} shared thread{})\n\n",
         results.len(),
         wall_s,
         if threads == 1 { "" } else { "s" }
     );
-    md.push_str("| scheme | varies | particles failed (%) | cracks | crack length (mm) | dominant | steps | equilibria | wall (s) |\n");
-    md.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    // The runs share the cores, so a run's start-to-end time depends on what ran beside it;
+    // its equilibria and CG iterations are the cost that does not.
+    md.push_str(
+        "| scheme | varies | particles failed (%) | cracks | crack length (mm) | dominant | steps | equilibria \
+         | CG iterations | start to end (s) |\n",
+    );
+    md.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (name, o) in results {
         let description = presets.iter().find(|p| &p.name == name).map(|p| p.description.as_str()).unwrap_or("");
         let m = &o.final_metrics;
         let _ = writeln!(
             md,
-            "| {name} | {description} | {:.2} | {} | {:.0} | {} | {} | {} | {:.1} |",
+            "| {name} | {description} | {:.2} | {} | {:.0} | {} | {} | {} | {} | {:.1} |",
             m.failed_fraction.unwrap_or(0.0) * 100.0,
             m.crack_count.unwrap_or(0),
             m.crack_length_mm.unwrap_or(0.0),
             m.dominant_cracks.unwrap_or(0),
             o.steps,
             o.counts.mechanics_solves,
+            o.counts.mechanics_iterations,
             o.timing.total.as_secs_f64()
         );
     }

@@ -111,10 +111,10 @@ enum Command {
         /// Override a preset key in every run (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Schemes run at the same time, sharing the cores (1: one after the other, each on
-        /// all cores).
-        #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64))]
-        jobs: u16,
+        /// Schemes run at the same time, all sharing the cores (default: as many as there are
+        /// cores; 1: one after the other).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
+        jobs: Option<u16>,
         #[command(flatten)]
         common: BatchArgs,
     },
@@ -254,7 +254,7 @@ fn main() -> ExitCode {
                     only,
                     force,
                     quiet,
-                    jobs: jobs as usize,
+                    jobs: jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), usize::from),
                 };
                 let results = workbench::batch::run_all(&request, &|| stop.load(Ordering::SeqCst))?;
                 let interrupted = results.iter().any(|(_, o)| o.status == RunStatus::Interrupted);

@@ -37,8 +37,9 @@ fn run_all_refuses_an_unknown_scheme_before_running_anything() {
     assert!(!dir.path().join("A1.rrd").exists());
 }
 
-/// Schemes run side by side (each on its share of the cores) give the same numbers as one
-/// after the other on all cores: the solver's reductions do not depend on the thread count.
+/// Schemes run side by side (sharing the cores, so each run's loops split across a varying
+/// number of threads) give the same numbers as one after the other on all cores: the solver's
+/// reductions do not depend on how the work is split.
 #[test]
 fn parallel_jobs_give_the_same_results() {
     let run = |jobs: &str| {
@@ -57,7 +58,7 @@ fn parallel_jobs_give_the_same_results() {
     };
     let (one, _) = run("1");
     let (two, stderr) = run("2");
-    assert!(stderr.contains("2 at a time, 1 thread each") || stderr.contains("2 at a time, "), "{stderr}");
+    assert!(stderr.contains("2 at a time on "), "{stderr}");
     for (a, b) in one.iter().zip(&two) {
         assert!(a.as_array().is_some_and(|s| s.len() > 2), "{a}");
         assert_eq!(a, b, "the same scheme gave different steps with --jobs 2");
