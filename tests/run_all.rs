@@ -20,8 +20,15 @@ fn run_all_writes_every_scheme_and_the_table() {
         assert!(dir.path().join(format!("{name}.png")).exists());
     }
     let table = std::fs::read_to_string(dir.path().join("run-all.md")).unwrap();
-    assert!(table.contains("| A1 |") && table.contains("| D4 |"), "{table}");
-    assert!(stderr.contains("[ 1/2] A1") && stderr.contains("[ 2/2] D4"), "{stderr}");
+    // The table is in scheme order; the progress lines come as the runs finish (by default as
+    // many run at a time as there are cores), so in either order.
+    let (a1, d4) = (table.find("| A1 |").expect("A1 in the table"), table.find("| D4 |").expect("D4 in the table"));
+    assert!(a1 < d4, "{table}");
+    assert!(table.contains("| CG iterations | start to end (s) |"), "{table}");
+    let progress: Vec<&str> = stderr.lines().filter(|l| l.starts_with('[')).collect();
+    assert_eq!(progress.len(), 2, "{stderr}");
+    assert!(progress[0].starts_with("[ 1/2]") && progress[1].starts_with("[ 2/2]"), "{stderr}");
+    assert!(progress.iter().any(|l| l.contains("] A1")) && progress.iter().any(|l| l.contains("] D4")), "{stderr}");
     // A second batch into the same folder is refused rather than replacing the runs.
     let again = common::workbench().args(["run-all", "--only", "A1", "--out"]).arg(dir.path()).output().unwrap();
     assert!(!again.status.success());
