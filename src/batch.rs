@@ -57,9 +57,10 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
     let jobs = request.jobs.clamp(1, presets.len().max(1));
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // One pool of all the cores, shared by the runs in progress: each run's parallel loops
-    // split across whatever threads are free, so while `jobs` runs go on each keeps about its
-    // share, and once the queue is empty the last runs get the idle cores (with a pool per run,
-    // a core sat idle through the last run).
+    // split across whatever threads are free, so every core stays busy until the last run ends
+    // (with a pool per run, a core sat idle through the last run). A thread waiting inside one
+    // run may work on another's meanwhile, so a run's own start-to-end time depends on what ran
+    // beside it; the table gives its CG iterations as the cost that does not.
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
