@@ -30,8 +30,8 @@ pub struct BatchRequest {
     pub only: Vec<String>,
     pub force: bool,
     pub quiet: bool,
-    /// Schemes run at the same time, all sharing the cores (at least 1).
-    pub jobs: usize,
+    /// Schemes run at the same time, all sharing the cores (at least 1; `None`: one per core).
+    pub jobs: Option<usize>,
 }
 
 /// Runs the schemes, `jobs` at a time (sharing the cores); stops (finishing the
@@ -54,8 +54,8 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
         })
         .collect::<Result<_>>()?;
     let started = Instant::now();
-    let jobs = request.jobs.clamp(1, presets.len().max(1));
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = request.jobs.unwrap_or(threads).clamp(1, presets.len().max(1));
     // One pool of all the cores, shared by the runs in progress: each run's parallel loops
     // split across whatever threads are free, so every core stays busy until the last run ends
     // (with a pool per run, a core sat idle through the last run). A thread waiting inside one

@@ -254,7 +254,7 @@ fn main() -> ExitCode {
                     only,
                     force,
                     quiet,
-                    jobs: jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), usize::from),
+                    jobs: jobs.map(usize::from),
                 };
                 let results = workbench::batch::run_all(&request, &|| stop.load(Ordering::SeqCst))?;
                 let interrupted = results.iter().any(|(_, o)| o.status == RunStatus::Interrupted);

@@ -40,17 +40,20 @@ pub(super) struct TotalLagrangian {
     px: Vec<[f32; 2]>,
     /// Per pair, zero when inactive: W_ij / r_ij² (symmetric in i, j).
     pw: Vec<f32>,
-    /// Per particle, zero when inactive: L_i = M_i⁻¹ as [xx, xy, yx, yy].
-    pub(super) l: Vec<[f64; 4]>,
+    // The per-particle fields are stored as structure of arrays (one Vec per component), so
+    // that the lattice operator's row loops read each component as a contiguous run and
+    // vectorise.
+    /// Per particle, zero when inactive: L_i = M_i⁻¹, components [xx, xy, yx, yy].
+    pub(super) l: [Vec<f64>; 4],
     /// Per particle, zero when inactive: hourglass factor c_i with w_ij = c_i W_ij / r_ij².
     pub(super) c_hg: Vec<f64>,
-    /// Per particle: Σ_j V_j ∇_i W_ij over active pairs (uncorrected).
-    gsum: Vec<[f64; 2]>,
-    /// Per particle: Σ_j (W_ij / r_ij²) x_ij ⊗ x_ij over active pairs, as [xx, xy, yy]; with it
-    /// the hourglass moment Q_i comes out of the same neighbour loop as H_i.
-    wxx: Vec<[f64; 3]>,
+    /// Per particle: Σ_j V_j ∇_i W_ij over active pairs (uncorrected), components [x, y].
+    gsum: [Vec<f64>; 2],
+    /// Per particle: Σ_j (W_ij / r_ij²) x_ij ⊗ x_ij over active pairs, components [xx, xy, yy];
+    /// with it the hourglass moment Q_i comes out of the same neighbour loop as H_i.
+    wxx: [Vec<f64>; 3],
     /// Per particle: Σ_j (W_ij / r_ij²) x_ij over active pairs (zero on a full stencil).
-    wx: Vec<[f64; 2]>,
+    wx: [Vec<f64>; 2],
     /// Per particle: the spring of an inactive particle (0 when active).
     spring: Vec<f64>,
     /// Per particle: the 2×2 diagonal block of K, [xx, xy, yy].
@@ -76,23 +79,10 @@ struct Grid {
     /// Reused per-cell buffers of the displacement (2 components) and of pass 1's H and T L
     /// (8 components); empty cells stay 0.
     scratch: std::sync::Mutex<(Vec<f64>, Vec<f64>)>,
-    /// The per-particle data the row tails read, as structure of arrays in particle order (a
-    /// grid row's particles are one run of them), so that the tails vectorise like the sweeps.
-    tails: TailFields,
-}
-
-/// Per-particle operator data in structure-of-arrays form, copies of [`TotalLagrangian`]'s
-/// (zero where inactive, like them) and of the Lamé constants.
-struct TailFields {
-    /// L as [xx, xy, yx, yy].
-    l: [Vec<f64>; 4],
+    /// Per particle: the Lamé constants λ and μ, as arrays for the row loops (the same values
+    /// as the materials' per-particle structs).
     lambda: Vec<f64>,
     mu: Vec<f64>,
-    /// Σ_j (W_ij / r²) x ⊗ x as [xx, xy, yy], Σ_j (W_ij / r²) x, Σ_j V_j ∇_i W_ij.
-    wxx: [Vec<f64>; 3],
-    wx: [Vec<f64>; 2],
-    gsum: [Vec<f64>; 2],
-    spring: Vec<f64>,
 }
 
 /// The sums of pass 1 over a particle's pairs: A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij and
@@ -129,11 +119,11 @@ impl TotalLagrangian {
             pg: vec![[0.0; 2]; pairs],
             px: topo.sep.iter().map(|s| [s[0] as f32, s[1] as f32]).collect(),
             pw: vec![0.0; pairs],
-            l: vec![[0.0; 4]; n],
+            l: std::array::from_fn(|_| vec![0.0; n]),
             c_hg: vec![0.0; n],
-            gsum: vec![[0.0; 2]; n],
-            wxx: vec![[0.0; 3]; n],
-            wx: vec![[0.0; 2]; n],
+            gsum: std::array::from_fn(|_| vec![0.0; n]),
+            wxx: std::array::from_fn(|_| vec![0.0; n]),
+            wx: std::array::from_fn(|_| vec![0.0; n]),
             spring: vec![0.0; n],
             diag: vec![[0.0; 3]; n],
             active: vec![false; n],
@@ -143,15 +133,8 @@ impl TotalLagrangian {
                 c_hg: vec![0.0; stencil.cells],
                 scratch: std::sync::Mutex::new((vec![0.0; 2 * stencil.cells], vec![0.0; 8 * stencil.cells])),
                 stencil,
-                tails: TailFields {
-                    l: std::array::from_fn(|_| vec![0.0; n]),
-                    lambda: topo.elastic.iter().map(|e| e.lambda).collect(),
-                    mu: topo.elastic.iter().map(|e| e.mu).collect(),
-                    wxx: std::array::from_fn(|_| vec![0.0; n]),
-                    wx: std::array::from_fn(|_| vec![0.0; n]),
-                    gsum: std::array::from_fn(|_| vec![0.0; n]),
-                    spring: vec![0.0; n],
-                },
+                lambda: topo.elastic.iter().map(|e| e.lambda).collect(),
+                mu: topo.elastic.iter().map(|e| e.mu).collect(),
             }),
             use_lattice: true,
         };
@@ -244,11 +227,11 @@ impl TotalLagrangian {
             })
             .collect();
         for (i, l, c, gsum, wxx, wx, active) in rows {
-            self.l[i] = l;
+            set(&mut self.l, i, l);
             self.c_hg[i] = c;
-            self.gsum[i] = gsum;
-            self.wxx[i] = wxx;
-            self.wx[i] = wx;
+            set(&mut self.gsum, i, gsum);
+            set(&mut self.wxx, i, wxx);
+            set(&mut self.wx, i, wx);
             self.active[i] = active;
             self.spring[i] =
                 if active { 0.0 } else { INACTIVE_SPRING * topo.youngs[i] * topo.volume / (topo.dx * topo.dx) };
@@ -256,18 +239,6 @@ impl TotalLagrangian {
                 let cell = grid.stencil.cell_of[i] as usize;
                 grid.mask[cell] = if intact[i] { 1.0 } else { 0.0 };
                 grid.c_hg[cell] = c;
-                let t = &mut grid.tails;
-                for f in 0..4 {
-                    t.l[f][i] = l[f];
-                }
-                for f in 0..3 {
-                    t.wxx[f][i] = wxx[f];
-                }
-                for f in 0..2 {
-                    t.wx[f][i] = wx[f];
-                    t.gsum[f][i] = gsum[f];
-                }
-                t.spring[i] = self.spring[i];
             }
         }
         // K_kk reads the rows of k and of its neighbours: one more ring than `touched`.
@@ -304,7 +275,7 @@ impl TotalLagrangian {
     /// H = A Lᵀ: the corrected displacement gradient of particle i from its raw sum A.
     #[inline(always)]
     fn corrected(&self, i: usize, a: [f64; 4]) -> [f64; 4] {
-        let l = self.l[i];
+        let l = get(&self.l, i);
         [a[0] * l[0] + a[1] * l[1], a[0] * l[2] + a[1] * l[3], a[2] * l[0] + a[3] * l[1], a[2] * l[2] + a[3] * l[3]]
     }
 
@@ -430,7 +401,6 @@ impl TotalLagrangian {
             }
         });
         let disp = &*disp;
-        let tails = &grid.tails;
         // The tails' flags as factors, so that their loops have no branches: the volume where
         // the elastic stress counts, 1 where σ_s does, and 1 where an inactive particle's spring
         // does (see `particle_terms` and `force_of`, which they follow term for term).
@@ -449,15 +419,15 @@ impl TotalLagrangian {
                     lattice::pair_sums_row(st, r, disp, &grid.mask, sums);
                     let span = row.first..row.first + l;
                     let c = &grid.c_hg[lattice::at(st, 1, r, 0, [0, 0])..][..l];
-                    let [l0, l1, l2, l3] = tails.l.each_ref().map(|v| &v[span.clone()]);
-                    let [m0, m1, m2] = tails.wxx.each_ref().map(|v| &v[span.clone()]);
+                    let [l0, l1, l2, l3] = self.l.each_ref().map(|v| &v[span.clone()]);
+                    let [m0, m1, m2] = self.wxx.each_ref().map(|v| &v[span.clone()]);
                     let [h0, h1, h2, h3, t0, t1, t2, t3] = {
                         let mut fields = block.chunks_mut(w).map(|f| &mut f[row.x_lo..][..l]);
                         std::array::from_fn(|_| fields.next().expect("8 fields"))
                     };
                     stress_terms_row(
                         sums,
-                        [l0, l1, l2, l3, &tails.lambda[span.clone()], &tails.mu[span.clone()], c, m0, m1, m2],
+                        [l0, l1, l2, l3, &grid.lambda[span.clone()], &grid.mu[span.clone()], c, m0, m1, m2],
                         &mat.shrinkage_stress[span],
                         (volume, with_shrinkage),
                         h0,
@@ -494,9 +464,9 @@ impl TotalLagrangian {
                 let (m, ck) = (&grid.mask[own(1, 0)..][..l], &grid.c_hg[own(1, 0)..][..l]);
                 let (ux, uy) = (&disp[own(2, 0)..][..l], &disp[own(2, 1)..][..l]);
                 let [h0, h1, h2, h3, t0, t1, t2, t3] = std::array::from_fn(|f| &per[own(8, f)..][..l]);
-                let [wx0, wx1] = tails.wx.each_ref().map(|v| &v[span.clone()]);
-                let [gs0, gs1] = tails.gsum.each_ref().map(|v| &v[span.clone()]);
-                let spring = &tails.spring[span.clone()];
+                let [wx0, wx1] = self.wx.each_ref().map(|v| &v[span.clone()]);
+                let [gs0, gs1] = self.gsum.each_ref().map(|v| &v[span.clone()]);
+                let spring = &self.spring[span.clone()];
                 let [f0, f1, q0, q1] = std::array::from_fn(|f| &sums[f * l..][..l]);
                 exactly!(l; m, ck, ux, uy, h0, h1, h2, h3, t0, t1, t2, t3, wx0, wx1, gs0, gs1, spring, f0, f1, q0, q1);
                 exactly!(l; mut o);
@@ -528,11 +498,11 @@ impl TotalLagrangian {
         elastic: bool,
     ) -> [f64; 2] {
         let ck = self.c_hg[k];
-        let wx = self.wx[k];
+        let wx = get(&self.wx, k);
         hg[0] += ck * (hk[0] * wx[0] + hk[1] * wx[1]);
         hg[1] += ck * (hk[2] * wx[0] + hk[3] * wx[1]);
         // −T_k Σ_j g_kj = −(T_k L_k) Σ_j V_j ∇_k W_kj.
-        let gs = self.gsum[k];
+        let gs = get(&self.gsum, k);
         acc[0] -= tlk[0] * gs[0] + tlk[1] * gs[1];
         acc[1] -= tlk[2] * gs[0] + tlk[3] * gs[1];
         let s = if elastic && !shrinkage { self.spring[k] } else { 0.0 };
@@ -552,7 +522,7 @@ impl TotalLagrangian {
         elastic: bool,
     ) -> ([f64; 4], [f64; 4]) {
         let v = topo.volume;
-        let (h, l) = (self.corrected(i, a), self.l[i]);
+        let (h, l) = (self.corrected(i, a), get(&self.l, i));
         let mut t = if elastic {
             let s = stress(mat, i, h, shrinkage);
             [v * s[0], v * s[2], v * s[2], v * s[1]]
@@ -562,7 +532,7 @@ impl TotalLagrangian {
         let c = self.c_hg[i];
         if c != 0.0 {
             // Q = Σ_j ω (u_j − u_i − H x) ⊗ x = Aω − H Σ_j ω x ⊗ x.
-            let m = self.wxx[i];
+            let m = get(&self.wxx, i);
             let q = [
                 aw[0] - (h[0] * m[0] + h[1] * m[1]),
                 aw[1] - (h[0] * m[1] + h[1] * m[2]),
@@ -605,7 +575,7 @@ impl TotalLagrangian {
                 };
                 let mut hg = 0.0;
                 if this.active[k] {
-                    let (l, gs) = (this.l[k], this.gsum[k]);
+                    let (l, gs) = (get(&this.l, k), get(&this.gsum, k));
                     let ckk = [-(l[0] * gs[0] + l[1] * gs[1]), -(l[2] * gs[0] + l[3] * gs[1])];
                     add(&mut d, k, ckk);
                     for p in topo.offsets[k]..topo.offsets[k + 1] {
@@ -620,7 +590,7 @@ impl TotalLagrangian {
                         continue;
                     }
                     let g = this.pg[p];
-                    let l = this.l[j];
+                    let l = get(&this.l, j);
                     let cjk = [-(l[0] * g[0] as f64 + l[1] * g[1] as f64), -(l[2] * g[0] as f64 + l[3] * g[1] as f64)];
                     add(&mut d, j, cjk);
                     // Hourglass terms of H_j's pairs (j, m): a = [m == k] − c_jk·x_jm.
@@ -706,6 +676,20 @@ fn stress(mat: &Materials, i: usize, h: [f64; 4], shrinkage: bool) -> [f64; 3] {
     let tr = exx + eyy;
     let s = if shrinkage { mat.shrinkage_stress[i] } else { 0.0 };
     [e.lambda * tr + 2.0 * e.mu * exx + s, e.lambda * tr + 2.0 * e.mu * eyy + s, 2.0 * e.mu * exy]
+}
+
+/// The components of particle i of a structure-of-arrays field.
+#[inline(always)]
+fn get<const K: usize>(field: &[Vec<f64>; K], i: usize) -> [f64; K] {
+    std::array::from_fn(|f| field[f][i])
+}
+
+/// Sets the components of particle i of a structure-of-arrays field.
+#[inline(always)]
+fn set<const K: usize>(field: &mut [Vec<f64>; K], i: usize, value: [f64; K]) {
+    for (component, v) in field.iter_mut().zip(value) {
+        component[i] = v;
+    }
 }
 
 /// Splits a per-pair array into the mutable slices of each particle's pairs.
