@@ -6,11 +6,14 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use workbench::preset::{parse_set, Preset};
+use workbench::config::{parse_set, Preset};
 use workbench::solver::Simulation;
 
+/// D1 with humidity only (the preset also names shrinkage and cracking, whose mechanics this
+/// bench does not measure), and `sets` on top.
 fn config(sets: &[&str]) -> workbench::solver::SimulationConfig {
-    let overrides: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
+    let humidity_only = ["effects=[\"diffusion\"]"];
+    let overrides: Vec<_> = humidity_only.iter().chain(sets).map(|s| parse_set(s).unwrap()).collect();
     Preset::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/D1.toml"), &overrides).unwrap().to_config()
 }
 

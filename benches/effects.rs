@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use workbench::preset::{parse_set, Preset};
+use workbench::config::{parse_set, Preset};
 use workbench::solver::{Simulation, SimulationConfig};
 
 const EFFECTS: [(&str, &str); 3] = [

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use workbench::preset::{parse_set, Preset};
+use workbench::config::{parse_set, Preset};
 use workbench::solver::mechanics::MechanicsSolverKind;
 use workbench::solver::Simulation;
 

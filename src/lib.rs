@@ -1,23 +1,18 @@
-//! Drying-shrinkage cracking workbench: an SPH simulator of a concrete pile cross-section.
+//! Drying-shrinkage cracking workbench: an SPH simulator of a concrete pile cross-section
+//! (docs/model.md).
 //!
-//! [`solver`] is the physics core and depends on nothing around it. The other modules are the
-//! thin layers a run passes through: [`preset`] (files → configuration), [`run`] (stepping and
-//! observers), [`recording`] (Rerun), [`summary`] (JSON), [`progress`].
+//! Data flows one way: preset → scene → solver → observers.
+//!
+//! - [`solver`]: the physics core, one [`solver::Simulation`] behind small modules named for
+//!   the physics they hold. It depends on nothing around it.
+//! - [`config`]: preset files → typed [`config::Scene`] → the solver's configuration.
+//! - [`outputs`]: what watches a run ([`outputs::Observer`]): the Rerun recording, the JSON
+//!   summary, CSV/VTK exports, the PNG picture, the progress bar.
+//! - [`render`]: raster drawing and colour maps the pictures and the study's plot share.
+//! - [`commands`]: what the command line runs: one run, `--watch`, `run-all`, `study`.
 
-// Index loops over parallel per-particle arrays (structure of arrays) read better than zips.
-#![allow(clippy::needless_range_loop)]
-
-pub mod app;
-pub mod batch;
-pub mod canvas;
-pub mod colormap;
-pub mod export;
-pub mod picture;
-pub mod preset;
-pub mod progress;
-pub mod recording;
-pub mod run;
+pub mod commands;
+pub mod config;
+pub mod outputs;
+pub mod render;
 pub mod solver;
-pub mod study;
-pub mod summary;
-pub mod watch;

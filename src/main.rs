@@ -9,11 +9,12 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
-use workbench::app::{self, Outputs};
-use workbench::preset::{self, Preset};
-use workbench::recording::{SinkSpec, DEFAULT_VIEWER_URL};
-use workbench::run::RunStatus;
-use workbench::watch::{self, WatchRequest};
+use workbench::commands::execute::{self, Outputs};
+use workbench::commands::watch::{self, WatchRequest};
+use workbench::commands::{run_all, study};
+use workbench::config::{self, Preset};
+use workbench::outputs::recording::{SinkSpec, DEFAULT_VIEWER_URL};
+use workbench::outputs::RunStatus;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -49,7 +50,7 @@ struct RunArgs {
     /// Replace existing outputs (the old file stays until the new one is complete).
     #[arg(long)]
     force: bool,
-    /// Write a JSON run summary (SPEC §15).
+    /// Write a JSON run summary (docs/model.md §15).
     #[arg(long, value_name = "FILE.json")]
     summary: Option<PathBuf>,
     /// Write every recorded step as CSV and VTK (.vtp + .pvd series) into this directory.
@@ -81,7 +82,7 @@ enum Command {
     },
     /// List every preset key with its allowed values, default and meaning.
     Keys,
-    /// Measure error against wall time over the numerical settings (SPEC §10), and the crack
+    /// Measure error against wall time over the numerical settings (docs/model.md §10), and the crack
     /// metrics of D1 against resolution and seed; writes study.csv, cracks.csv, study.md and
     /// study.png.
     Study {
@@ -146,19 +147,29 @@ fn presets_dir(given: Option<PathBuf>) -> PathBuf {
     })
 }
 
-fn list_presets(dir: &Path) -> Result<()> {
-    for (name, description) in preset::list(dir)? {
-        println!("{name:<10} {description}");
+/// Writes listing lines to stdout; a reader that stops early (`| head`) ends the listing
+/// quietly instead of a panic.
+fn print_lines(lines: impl IntoIterator<Item = String>) {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    for line in lines {
+        if writeln!(out, "{line}").is_err() {
+            return;
+        }
     }
+}
+
+fn list_presets(dir: &Path) -> Result<()> {
+    print_lines(config::list(dir)?.into_iter().map(|(name, description)| format!("{name:<10} {description}")));
     Ok(())
 }
 
 /// The preset file and the overrides (`--set`, `--every`) of a run.
 fn preset_request(args: &RunArgs) -> Result<(PathBuf, Vec<(String, toml::Value)>)> {
     let name = args.preset.as_deref().context("no preset given: use --preset NAME (see `workbench presets`)")?;
-    let mut overrides = args.set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>()?;
-    overrides.extend(app::every_override(args.every));
-    let path = preset::locate(name, &presets_dir(args.presets_dir.clone()))?;
+    let mut overrides = args.set.iter().map(|s| config::parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+    overrides.extend(execute::every_override(args.every));
+    let path = config::locate(name, &presets_dir(args.presets_dir.clone()))?;
     Ok((path, overrides))
 }
 
@@ -179,7 +190,7 @@ fn run_once(args: &RunArgs, stop: &AtomicBool) -> Result<RunStatus> {
         force: args.force,
         quiet: args.quiet,
     };
-    let outcome = app::execute(&preset, &outputs, &|| stop.load(Ordering::SeqCst))?;
+    let outcome = execute::execute(&preset, &outputs, &|| stop.load(Ordering::SeqCst))?;
     Ok(outcome.status)
 }
 
@@ -227,13 +238,13 @@ fn main() -> ExitCode {
     let result = pool.install(|| match cli.command {
         Some(Command::Presets { presets_dir: dir }) => list_presets(&presets_dir(dir)).map(|_| RunStatus::Completed),
         Some(Command::Keys) => {
-            for (key, allowed, default, help) in preset::key_table() {
-                println!("{key:<38} {help}\n{:<38} allowed: {allowed}; default: {default}", "");
-            }
+            print_lines(config::key_table().into_iter().map(|row| {
+                format!("{:<38} {}\n{:<38} allowed: {}; default: {}", row.key, row.help, "", row.allowed, row.default)
+            }));
             Ok(RunStatus::Completed)
         }
         Some(Command::Study { quick, out, crack_dx, seeds, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
-            let options = workbench::study::StudyOptions {
+            let options = study::StudyOptions {
                 quick,
                 presets_dir: presets_dir(dir),
                 out_dir: out,
@@ -242,12 +253,12 @@ fn main() -> ExitCode {
                 seeds,
                 quiet,
             };
-            workbench::study::run(&options).map(|_| RunStatus::Completed)
+            study::run(&options).map(|_| RunStatus::Completed)
         }
         Some(Command::RunAll { out, only, set, jobs, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
-            let overrides = set.iter().map(|s| preset::parse_set(s)).collect::<Result<Vec<_>, _>>();
+            let overrides = set.iter().map(|s| config::parse_set(s)).collect::<Result<Vec<_>, _>>();
             overrides.map_err(anyhow::Error::from).and_then(|overrides| {
-                let request = workbench::batch::BatchRequest {
+                let request = run_all::BatchRequest {
                     presets_dir: presets_dir(dir),
                     out_dir: out,
                     overrides,
@@ -256,7 +267,7 @@ fn main() -> ExitCode {
                     quiet,
                     jobs: jobs.map(usize::from),
                 };
-                let results = workbench::batch::run_all(&request, &|| stop.load(Ordering::SeqCst))?;
+                let results = run_all::run_all(&request, &|| stop.load(Ordering::SeqCst))?;
                 let interrupted = results.iter().any(|(_, o)| o.status == RunStatus::Interrupted);
                 Ok(if interrupted || stop.load(Ordering::SeqCst) {
                     RunStatus::Interrupted

@@ -1,4 +1,4 @@
-//! SPEC §7, seed §4.3 and §5.1: cracking in D1 at the default resolution, checked step by step.
+//! docs/model.md §7, seed §4.3 and §5.1: cracking in D1 at the default resolution, checked step by step.
 
 mod common;
 

@@ -1,8 +1,8 @@
-//! SPEC §10.1: humidity in a homogeneous disk against the exact Bessel-series solution.
+//! docs/model.md §10.1: humidity in a homogeneous disk against the exact Bessel-series solution.
 
 mod common;
 
-use workbench::solver::exact::DiskDrying;
+use workbench::solver::verification::exact::DiskDrying;
 use workbench::solver::Simulation;
 
 const TAUS: [f64; 3] = [0.01, 0.05, 0.2];

@@ -1,4 +1,4 @@
-//! SPEC §8: a scene computes only the effects it names, and the counts and timings show it.
+//! docs/model.md §8: a scene computes only the effects it names, and the counts and timings show it.
 
 mod common;
 

@@ -166,7 +166,10 @@ fn png_has_its_size_and_shows_the_humidity_field() {
     let mut reader = decoder.read_info().unwrap();
     let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut rgb).unwrap();
-    assert_eq!((info.width as usize, info.height as usize), (workbench::picture::WIDTH, workbench::picture::HEIGHT));
+    assert_eq!(
+        (info.width as usize, info.height as usize),
+        (workbench::outputs::picture::WIDTH, workbench::outputs::picture::HEIGHT)
+    );
     assert_eq!(info.color_type, png::ColorType::Rgb);
     let pixel = |(x, y): (usize, usize)| {
         let k = (y * info.width as usize + x) * 3;
@@ -179,8 +182,8 @@ fn png_has_its_size_and_shows_the_humidity_field() {
     let n = sim.particles().n_real;
     let matching = (0..n)
         .filter(|&i| {
-            let c = workbench::colormap::humidity_color(sim.humidity()[i], hb, h0);
-            pixel(workbench::picture::humidity_pixel(&sim, i)) == [c[0], c[1], c[2]]
+            let c = workbench::render::colormap::humidity_color(sim.humidity()[i], hb, h0);
+            pixel(workbench::outputs::picture::humidity_pixel(&sim, i)) == [c[0], c[1], c[2]]
         })
         .count();
     assert!(matching as f64 > 0.95 * n as f64, "only {matching} of {n} particles show their humidity colour");
@@ -190,8 +193,8 @@ fn png_has_its_size_and_shows_the_humidity_field() {
     });
     assert!(sim.humidity()[wettest] - sim.humidity()[driest] > 0.2);
     let (a, b) = (
-        pixel(workbench::picture::humidity_pixel(&sim, wettest)),
-        pixel(workbench::picture::humidity_pixel(&sim, driest)),
+        pixel(workbench::outputs::picture::humidity_pixel(&sim, wettest)),
+        pixel(workbench::outputs::picture::humidity_pixel(&sim, driest)),
     );
     let distance: i32 = a.iter().zip(&b).map(|(x, y)| (*x as i32 - *y as i32).abs()).sum();
     assert!(distance > 100, "wet {a:?} and dry {b:?} look alike");

@@ -1,4 +1,4 @@
-//! SPEC §1–2: the lattice disk and the take-and-place meso-structure.
+//! docs/model.md §1–2: the lattice disk and the take-and-place meso-structure.
 
 mod common;
 
@@ -109,8 +109,10 @@ fn an_impossible_fraction_is_a_clear_error_not_a_hang() {
     println!("{text} ({elapsed:?})");
     assert!(*reached > 0.0 && *reached < 0.75, "reached {reached}");
     assert!(*count >= 1);
-    assert!(text.contains("aggregates.pa = 0.75"), "{text}");
-    assert!(text.contains(&format!("{reached:.4}")), "{text}");
+    assert!(text.contains("0.75") && text.contains(&format!("{reached:.4}")), "{text}");
+    // The preset layer names the key to change.
+    let explained = workbench::config::explain_setup_error(&workbench::solver::SetupError::Meso(err.clone()));
+    assert!(explained.contains("aggregates.pa = 0.75") && explained.contains("aggregates.max_attempts"), "{explained}");
     assert!(elapsed.as_secs() < 60, "took {elapsed:?}");
 }
 

@@ -1,4 +1,4 @@
-//! SPEC §4: the discrete maximum principle h ∈ [h_b, h0] over whole drying runs with
+//! docs/model.md §4: the discrete maximum principle h ∈ [h_b, h0] over whole drying runs with
 //! aggregates, for both operators and all integrators, and total moisture falling.
 //!
 //! The single-pass operator is an M-matrix, so backward Euler and the explicit step below its

@@ -1,4 +1,4 @@
-//! SPEC §10.2–10.3: the quasi-static mechanics against exact elastic solutions.
+//! docs/model.md §10.2–10.3: the quasi-static mechanics against exact elastic solutions.
 //!
 //! The lattice disk's surface is a staircase, not a circle: at its corners the stress of a
 //! single particle departs from the smooth-circle solution by an amount that does not shrink
@@ -8,10 +8,10 @@
 
 mod common;
 
-use workbench::solver::exact::DiskDrying;
 use workbench::solver::mechanics::{Mechanics, MechanicsOptions, MechanicsSolverKind};
+use workbench::solver::verification::exact::DiskDrying;
+use workbench::solver::verification::{radial_drying_errors, StressErrors};
 use workbench::solver::Simulation;
-use workbench::study::{radial_drying_errors, StressErrors};
 
 fn options(solver: MechanicsSolverKind) -> MechanicsOptions {
     let mut o = common::config("baseline", &[]).mechanics;
@@ -30,7 +30,7 @@ fn homogeneous(dx_mm: f64, solver: MechanicsSolverKind) -> (Simulation, Mechanic
     (sim, m)
 }
 
-/// SPEC §10.2. The total-Lagrangian solver reproduces free shrinkage to solver precision
+/// docs/model.md §10.2. The total-Lagrangian solver reproduces free shrinkage to solver precision
 /// (its corrected gradients are exact for the linear field). The seed's plain-SPH formulation
 /// does not: its truncated kernels at the surface push on the outer rows, which settle with a
 /// spurious stress of the order of EαΔh there; deeper than 3 mm it is small. Both are printed.

@@ -1,11 +1,11 @@
-//! SPEC §13: bad presets and bad `--set` values are errors that name the key, the value and
+//! docs/model.md §13: bad presets and bad `--set` values are errors that name the key, the value and
 //! the allowed range; one test per kind.
 
 mod common;
 
 use std::path::{Path, PathBuf};
 
-use workbench::preset::{self, parse_set, Preset, PresetError};
+use workbench::config::{self, parse_set, Preset, PresetError};
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -25,19 +25,20 @@ fn load_with(sets: &[&str]) -> Result<Preset, PresetError> {
 
 #[test]
 fn every_shipped_preset_loads_and_says_what_it_varies() {
-    let listed = preset::list(&common::presets_dir()).unwrap();
+    let listed = config::list(&common::presets_dir()).unwrap();
     for name in common::schemes().iter().chain(std::iter::once(&"baseline".to_string())) {
         let p = common::preset(name, &[]);
-        assert!(!p.description.is_empty(), "{name} has no description");
-        assert!(listed.iter().any(|(n, d)| n == name && *d == p.description), "{name} not listed");
+        assert!(!p.description().is_empty(), "{name} has no description");
+        assert!(listed.iter().any(|(n, d)| n == name && d == p.description()), "{name} not listed");
     }
     // Each scheme differs from the baseline in exactly the value its name says.
     let base = common::preset("baseline", &[]);
     let differing = |name: &str| -> Vec<String> {
         let p = common::preset(name, &[]);
-        p.values
-            .iter()
-            .filter(|(k, v)| *k != "description" && *k != "inherits" && base.values.get(*k) != Some(v))
+        let base = base.values();
+        p.values()
+            .into_iter()
+            .filter(|(k, v)| k != "description" && k != "inherits" && base.get(k) != Some(v))
             .map(|(k, _)| k.clone())
             .collect()
     };
@@ -122,7 +123,7 @@ fn inheritance_errors_are_named() {
 
 #[test]
 fn a_missing_preset_is_named() {
-    let err = preset::locate("Z9", &common::presets_dir()).unwrap_err();
+    let err = config::locate("Z9", &common::presets_dir()).unwrap_err();
     assert!(err.to_string().contains("`Z9`") && err.to_string().contains("Z9.toml"), "{err}");
     let out = common::workbench().args(["--preset", "Z9"]).output().unwrap();
     assert!(!out.status.success());

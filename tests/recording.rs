@@ -1,4 +1,4 @@
-//! SPEC §14–15: a recording written by the binary, read back by the real Rerun reader.
+//! docs/model.md §14–15: a recording written by the binary, read back by the real Rerun reader.
 
 mod common;
 
@@ -135,7 +135,7 @@ fn ctrl_c_leaves_a_readable_recording() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let partial = workbench::recording::partial_path(&rrd);
+    let partial = workbench::outputs::atomic::partial_path(&rrd);
     let started = Instant::now();
     while !partial.exists() {
         assert!(started.elapsed() < Duration::from_secs(60), "run never started");
@@ -186,7 +186,7 @@ fn summary_has_the_specified_fields() {
 }
 
 /// With all effects: the stress and damage columns, /sim/damage, /sim/cracks and the crack
-/// series (SPEC §14), and the damage column equals the solver's.
+/// series (docs/model.md §14), and the damage column equals the solver's.
 #[test]
 fn cracking_recording_has_damage_cracks_and_stress() {
     let dir = tempfile::tempdir().unwrap();

@@ -6,7 +6,7 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use workbench::study::{mark_pareto, Point, Problem, POINTS_HEADER};
+use workbench::commands::study::{mark_pareto, Point, Problem, POINTS_HEADER};
 
 fn field<'a>(row: &'a BTreeMap<String, String>, key: &str) -> &'a str {
     row.get(key).unwrap_or_else(|| panic!("no column {key}"))

@@ -109,7 +109,7 @@ fn watch_reruns_on_edits_survives_bad_ones_and_never_loses_a_recording() {
     // Run 1 is long (a thousand days), so the first edit lands mid-run.
     std::fs::write(&preset, scene("2e-4", 1000.0)).unwrap();
     let mut s = Session::start(&preset, &out);
-    let partial = workbench::recording::partial_path(&out.join("scene-1.rrd"));
+    let partial = workbench::outputs::atomic::partial_path(&out.join("scene-1.rrd"));
     s.wait_for("run 1 to start writing", |_| partial.exists());
     std::thread::sleep(Duration::from_millis(500));
 
@@ -195,6 +195,6 @@ fn numbered_runs_never_reuse_an_existing_file() {
     for name in ["scene-1.rrd", "scene-2.json", "scene-7.rrd.partial", "other-9.rrd"] {
         std::fs::write(dir.path().join(name), b"x").unwrap();
     }
-    assert_eq!(workbench::watch::next_run_number(dir.path(), "scene"), 8);
-    assert_eq!(workbench::watch::next_run_number(dir.path(), "fresh"), 1);
+    assert_eq!(workbench::commands::watch::next_run_number(dir.path(), "scene"), 8);
+    assert_eq!(workbench::commands::watch::next_run_number(dir.path(), "fresh"), 1);
 }

@@ -1,4 +1,4 @@
-//! Cracks from failed particles (SPEC §7): connected sets of failed particles (neighbours
+//! Cracks from failed particles (docs/model.md §7): connected sets of failed particles (neighbours
 //! within 1.5·dx), each measured by the minimum spanning tree of its particle centres, whose
 //! edges are the crack segments the viewer draws.
 
@@ -21,7 +21,7 @@ pub struct Crack {
     pub touches_itz: bool,
 }
 
-/// Crack metrics of one state (SPEC §7).
+/// Crack metrics of one state (docs/model.md §7).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CrackAnalysis {
     /// All connected sets, longest first (including those shorter than the counting length).

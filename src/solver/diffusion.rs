@@ -1,10 +1,10 @@
-//! Humidity diffusion ∂h/∂t = ∇·(D ∇h) (seed §3.2 eqs. 10–14; SPEC §4).
+//! Humidity diffusion ∂h/∂t = ∇·(D ∇h) (seed §3.2 eqs. 10–14; docs/model.md §4).
 //!
 //! Two SPH operators:
 //! - **two-step** (the seed's): a flux q_i = D_i Σ_j V_j (h_j − h_i) ∇_i W_ij, then
 //!   dh_i/dt = Σ_j V_j (q_j − q_i)·∇_i W_ij (seed eqs. 13–14);
 //! - **single-pass** (Brookshaw / Cleary–Monaghan): dh_i/dt = Σ_j V_j 2 D̄_ij (h_i − h_j)
-//!   (r_ij·∇_i W_ij)/(r_ij² + 0.01 h²) with the harmonic mean D̄_ij = 2 D_i D_j / (D_i + D_j).
+//!   (r_ij·∇_i W_ij)/(r_ij² + η²), η² = 0.01 h² ([`SINGULARITY_REGULARISER`]), with the harmonic mean D̄_ij = 2 D_i D_j / (D_i + D_j).
 //!
 //! On the free (unknown) particles both read dh/dt = b − A h with A symmetric positive
 //! semi-definite and b the pull of the held boundary particles. That shared form gives the
@@ -12,34 +12,24 @@
 //! gradients, and the stability bound of the explicit step.
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use super::geometry::ParticleSet;
-use super::kernel::Kernel;
+use super::kernel::{Kernel, SINGULARITY_REGULARISER};
 use super::linalg::{self, CgReport, CHUNK};
 use super::neighbours::NeighbourList;
 
-/// The spatial operator (SPEC §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The spatial operator (docs/model.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum DiffusionOperator {
     SinglePass,
     TwoStep,
 }
 
-impl DiffusionOperator {
-    pub const ALL: [Self; 2] = [Self::SinglePass, Self::TwoStep];
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::SinglePass => "single_pass",
-            Self::TwoStep => "two_step",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|o| o.name() == s)
-    }
-}
-
-/// How the boundary humidity h_b on r = R is imposed (SPEC §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How the boundary humidity h_b on r = R is imposed (docs/model.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum BoundaryTreatment {
     /// A ring of lattice particles outside r = R, held at h_b.
     GhostRing,
@@ -53,17 +43,6 @@ pub enum BoundaryTreatment {
 }
 
 impl BoundaryTreatment {
-    pub const ALL: [Self; 3] = [Self::GhostRing, Self::GhostWall, Self::FixedSurface];
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::GhostRing => "ghost_ring",
-            Self::GhostWall => "ghost_wall",
-            Self::FixedSurface => "fixed_surface",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|o| o.name() == s)
-    }
     /// Thickness of the boundary ring the geometry must build for this treatment.
     pub fn ring_thickness(self, operator: DiffusionOperator, kernel_support: f64) -> f64 {
         match (self, operator) {
@@ -76,8 +55,9 @@ impl BoundaryTreatment {
     }
 }
 
-/// Time integrator (SPEC §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Time integrator (docs/model.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Integrator {
     /// Backward Euler, unconditionally stable; with the single-pass operator it keeps the
     /// discrete maximum principle exactly.
@@ -90,17 +70,6 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    pub const ALL: [Self; 3] = [Self::ImplicitEuler, Self::CrankNicolson, Self::ExplicitEuler];
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::ImplicitEuler => "implicit_euler",
-            Self::CrankNicolson => "crank_nicolson",
-            Self::ExplicitEuler => "explicit_euler",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|o| o.name() == s)
-    }
     pub fn is_implicit(self) -> bool {
         self != Self::ExplicitEuler
     }
@@ -112,6 +81,14 @@ pub const CRANK_NICOLSON_STARTUP_STEPS: usize = 2;
 /// Smallest θ of the ghost-wall correction: caps the boost of a real particle that sits
 /// (almost) on the surface at 1/θ_min.
 pub const GHOST_WALL_MIN_FRACTION: f64 = 0.25;
+
+/// The power iteration of the two-step operator's λ_max stops after this many iterations …
+const POWER_ITERATIONS: usize = 200;
+/// … or once λ changes by less than this fraction between iterations;
+const POWER_ITERATION_TOLERANCE: f64 = 1e-4;
+/// the explicit bound 2/λ_max then uses λ_max enlarged by this margin (2 %), against the
+/// estimate's approach from below.
+const POWER_ITERATION_MARGIN: f64 = 1.02;
 
 /// Numerical options of the diffusion stage.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,10 +108,10 @@ pub struct DiffusionOptions {
 /// Errors in setting up or stepping the diffusion.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DiffusionError {
-    #[error("numerics.boundary = \"{boundary}\" with numerics.diffusion_operator = \"{operator}\" is not supported (allowed: {allowed})")]
-    UnsupportedBoundary { boundary: &'static str, operator: &'static str, allowed: &'static str },
+    #[error("the {boundary:?} boundary is not defined for the {operator:?} operator (allowed: {allowed})")]
+    UnsupportedBoundary { boundary: BoundaryTreatment, operator: DiffusionOperator, allowed: &'static str },
     #[error(
-        "numerics.dt_s = {dt_s} s is above the explicit stability bound of {bound_s:.4} s \
+        "a step of {dt_s} s is above the explicit stability bound of {bound_s:.4} s \
          (dt ≤ {c:.3}·dx²/D_max with D_max = {d_max:.3e} m²/s); allowed: 0 < dt ≤ {bound_s:.4} s, \
          or an implicit integrator"
     )]
@@ -181,6 +158,17 @@ enum Form {
 
 const NOT_FREE: u32 = u32::MAX;
 
+/// One unknown's row of the single-pass operator as it is assembled.
+struct SinglePassRow {
+    /// Unknowns coupled to it, and the coupling c_ij > 0 of each.
+    cols: Vec<u32>,
+    coef: Vec<f64>,
+    /// diag(A): the sum of all its couplings, held neighbours included.
+    diag: f64,
+    /// b: the pull of the held neighbours, Σ c_ij h_b.
+    source: f64,
+}
+
 impl Diffusion {
     /// Assembles the operator. `diffusivity` is D (m²/s) of every particle, boundary ones
     /// included; `neighbours` must use the kernel's support as cut-off.
@@ -194,19 +182,17 @@ impl Diffusion {
     ) -> Result<Self, DiffusionError> {
         let n_total = particles.len();
         let op = options.operator;
-        let unsupported = |allowed| DiffusionError::UnsupportedBoundary {
-            boundary: options.boundary.name(),
-            operator: op.name(),
-            allowed,
-        };
+        let unsupported =
+            |allowed| DiffusionError::UnsupportedBoundary { boundary: options.boundary, operator: op, allowed };
         match (op, options.boundary, options.integrator) {
             (DiffusionOperator::TwoStep, BoundaryTreatment::GhostWall, _) => {
-                return Err(unsupported("ghost_ring or fixed_surface with two_step"));
+                return Err(unsupported("the ghost ring or a fixed surface with the two-step operator"));
             }
             // Truncated supports make the two-step operator non-symmetric: CG does not apply.
             (DiffusionOperator::TwoStep, BoundaryTreatment::FixedSurface, i) if i.is_implicit() => {
                 return Err(unsupported(
-                    "ghost_ring with two_step and an implicit integrator; fixed_surface only with explicit_euler",
+                    "the ghost ring with the two-step operator and an implicit integrator; a fixed surface only \
+                     with explicit Euler",
                 ));
             }
             _ => {}
@@ -238,7 +224,7 @@ impl Diffusion {
 
         let (form, diag, source) = match op {
             DiffusionOperator::SinglePass => {
-                let rows: Vec<(Vec<u32>, Vec<f64>, f64, f64)> = free
+                let rows: Vec<SinglePassRow> = free
                     .par_iter()
                     .map(|&gi| {
                         let i = gi as usize;
@@ -254,8 +240,8 @@ impl Diffusion {
                                 (diffusivity[i], if local[j] == NOT_FREE { diffusivity[i] } else { diffusivity[j] });
                             let d_pair = if di + dj > 0.0 { 2.0 * di * dj / (di + dj) } else { 0.0 };
                             // −r·∇W = −r W'(r) ≥ 0.
-                            let mut c =
-                                scale * volume * 2.0 * d_pair * (-r * kernel.derivative(r)) / (r2 + 0.01 * h * h);
+                            let mut c = scale * volume * 2.0 * d_pair * (-r * kernel.derivative(r))
+                                / (r2 + SINGULARITY_REGULARISER * h * h);
                             if c == 0.0 {
                                 continue;
                             }
@@ -270,7 +256,7 @@ impl Diffusion {
                             }
                             diag += c;
                         }
-                        (cols, coef, diag, source)
+                        SinglePassRow { cols, coef, diag, source }
                     })
                     .collect();
                 let mut offsets = Vec::with_capacity(n_free + 1);
@@ -278,12 +264,12 @@ impl Diffusion {
                 let (mut cols, mut coef) = (Vec::new(), Vec::new());
                 let mut diag = Vec::with_capacity(n_free);
                 let mut source = Vec::with_capacity(n_free);
-                for (c, k, d, s) in rows {
-                    cols.extend(c);
-                    coef.extend(k);
+                for row in rows {
+                    cols.extend(row.cols);
+                    coef.extend(row.coef);
                     offsets.push(cols.len());
-                    diag.push(d);
-                    source.push(s);
+                    diag.push(row.diag);
+                    source.push(row.source);
                 }
                 (Form::SinglePass { offsets, cols, coef }, diag, source)
             }
@@ -371,11 +357,6 @@ impl Diffusion {
         &self.held
     }
 
-    /// Largest diffusivity among the free particles (m²/s).
-    pub fn max_diffusivity(&self) -> f64 {
-        self.d_max
-    }
-
     /// out = A x on unknowns.
     fn apply_a(&self, x: &[f64], out: &mut [f64]) {
         match &self.form {
@@ -441,7 +422,7 @@ impl Diffusion {
         }
         let bound = match self.options.operator {
             DiffusionOperator::SinglePass => 1.0 / self.diag.iter().cloned().fold(0.0, f64::max),
-            DiffusionOperator::TwoStep => 2.0 / (1.02 * self.largest_eigenvalue()),
+            DiffusionOperator::TwoStep => 2.0 / (POWER_ITERATION_MARGIN * self.largest_eigenvalue()),
         };
         self.explicit_bound = Some(bound);
         bound
@@ -459,12 +440,12 @@ impl Diffusion {
             (0..n).map(|k| if (self.free[k] as usize * 7919).is_multiple_of(3) { 1.0 } else { -0.7 }).collect();
         let mut av = vec![0.0; n];
         let mut lambda = 0.0;
-        for _ in 0..200 {
+        for _ in 0..POWER_ITERATIONS {
             let norm = linalg::dot(&v, &v).sqrt();
             v.iter_mut().for_each(|x| *x /= norm);
             self.apply_a(&v, &mut av);
             let next = linalg::dot(&v, &av);
-            let converged = (next - lambda).abs() <= 1e-4 * next.abs();
+            let converged = (next - lambda).abs() <= POWER_ITERATION_TOLERANCE * next.abs();
             lambda = next;
             std::mem::swap(&mut v, &mut av);
             if converged {
@@ -582,7 +563,7 @@ pub fn lattice_correction(kernel: &Kernel, dx: f64, operator: DiffusionOperator)
             }
             let dw = kernel.derivative(r);
             moment += match operator {
-                DiffusionOperator::SinglePass => volume * r2 * (-r * dw) / (r2 + 0.01 * h * h),
+                DiffusionOperator::SinglePass => volume * r2 * (-r * dw) / (r2 + SINGULARITY_REGULARISER * h * h),
                 DiffusionOperator::TwoStep => volume * x * (-x * dw / r),
             };
         }

@@ -1,4 +1,4 @@
-//! Particle failure (seed §3.3, eqs. 18–19; SPEC §7): a particle fails (η = 0) when its maximum
+//! Particle failure (seed §3.3, eqs. 18–19; docs/model.md §7): a particle fails (η = 0) when its maximum
 //! principal stress exceeds the tensile strength of its phase. Aggregates never fail, and
 //! failure is irreversible.
 

@@ -1,4 +1,4 @@
-//! The lattice disk and its ring of boundary particles (SPEC §1, §4).
+//! The lattice disk and its ring of boundary particles (docs/model.md §1, §4).
 //!
 //! Real particles sit on the square lattice (i·dx, j·dx) with i² + j² ≤ (R/dx)²; at R = 50 mm
 //! and dx = 0.5 mm that is the Gauss circle number N(100) = 31,417, the seed's particle count.

@@ -1,12 +1,20 @@
-//! SPH smoothing kernels in 2D (seed §2.1; SPEC §1).
+//! SPH smoothing kernels in 2D (seed §2.1; docs/model.md §1).
 //!
 //! Both kernels have compact support `2h`. The default is Wendland C2 with `h = 1.3·dx`
-//! (SPEC §1, assumed); the cubic spline is kept for the accuracy study (SPEC §11).
+//! (docs/model.md §1, assumed); the cubic spline is kept for the accuracy study (docs/model.md §11).
 
 use std::f64::consts::PI;
 
+use serde::{Deserialize, Serialize};
+
+/// η²/h² of the regulariser 1/(r² + η²) in the pair operators that divide by r² (the
+/// single-pass Laplacian, the artificial viscosity), against the singularity at r → 0
+/// (Monaghan 1992): η² = 0.01 h².
+pub const SINGULARITY_REGULARISER: f64 = 0.01;
+
 /// Which kernel function to use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum KernelKind {
     /// Wendland C2: `W = σ (1 − q/2)⁴ (2q + 1)`, `σ = 7 / (4π h²)`.
     WendlandC2,
@@ -15,24 +23,7 @@ pub enum KernelKind {
 }
 
 impl KernelKind {
-    /// The name used in presets.
-    pub fn name(self) -> &'static str {
-        match self {
-            KernelKind::WendlandC2 => "wendland_c2",
-            KernelKind::CubicSpline => "cubic_spline",
-        }
-    }
-
-    /// Parses a preset name; `None` for an unknown name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "wendland_c2" => Some(KernelKind::WendlandC2),
-            "cubic_spline" => Some(KernelKind::CubicSpline),
-            _ => None,
-        }
-    }
-
-    /// All kernels, for listing allowed values.
+    /// All kernels (the tests check each).
     pub const ALL: [KernelKind; 2] = [KernelKind::WendlandC2, KernelKind::CubicSpline];
 }
 
@@ -51,10 +42,6 @@ impl Kernel {
             KernelKind::CubicSpline => 10.0 / (7.0 * PI * h * h),
         };
         Kernel { kind, h, sigma }
-    }
-
-    pub fn kind(&self) -> KernelKind {
-        self.kind
     }
 
     /// Smoothing length h (m).

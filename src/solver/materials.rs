@@ -1,4 +1,4 @@
-//! Per-phase material properties (seed §4.1; SPEC §3).
+//! Per-phase material properties (seed §4.1; docs/model.md §3).
 
 use super::meso::Phase;
 
@@ -38,8 +38,10 @@ impl Materials {
         }
     }
 
-    /// The values of SPEC §3 (seed §4.1, with the assumed ones marked there).
-    pub fn paper() -> Self {
+    /// The values of docs/model.md §3 (seed §4.1), for the solver's unit tests; a run takes
+    /// its materials from the preset (whose schema holds the only defaults).
+    #[cfg(test)]
+    pub(crate) fn paper() -> Self {
         Materials {
             mortar: PhaseMaterial {
                 youngs_modulus_pa: 28e9,

@@ -1,5 +1,5 @@
 //! Concrete meso-structure: random circular aggregates by take-and-place, the interface
-//! transition zone (ITZ) and the phase of every particle (seed §3.1, SPEC §2).
+//! transition zone (ITZ) and the phase of every particle (seed §3.1, docs/model.md §2).
 
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -22,14 +22,6 @@ impl Phase {
 
     pub fn index(self) -> usize {
         self as usize
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Phase::Mortar => "mortar",
-            Phase::Itz => "itz",
-            Phase::Aggregate => "aggregate",
-        }
     }
 }
 
@@ -70,16 +62,15 @@ pub struct MesoStructure {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MesoError {
     #[error(
-        "aggregates.pa = {pa} cannot be reached with d = {d_min_mm}–{d_max_mm} mm: after {attempts} \
-         placement attempts the {count} aggregates cover an area fraction of {reached:.4} \
-         (allowed: a pa these sizes can pack, or raise aggregates.max_attempts)"
+        "an aggregate area fraction of {pa} cannot be reached with diameters {d_min} to {d_max} m: after \
+         {attempts} placement attempts the {count} aggregates cover {reached:.4}"
     )]
-    Unreachable { pa: f64, d_min_mm: f64, d_max_mm: f64, attempts: u64, count: usize, reached: f64 },
+    Unreachable { pa: f64, d_min: f64, d_max: f64, attempts: u64, count: usize, reached: f64 },
 }
 
 /// Uniform draw in the open interval (0, 1) from 53 random bits. Written out rather than taken
 /// from `rand` so that a seed gives the same structure whatever `rand` version is linked
-/// (SPEC §2: the same preset and seed give the same structure on every machine and version).
+/// (docs/model.md §2: the same preset and seed give the same structure on every machine and version).
 fn open_unit(rng: &mut ChaCha8Rng) -> f64 {
     ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
 }
@@ -88,7 +79,7 @@ fn open_unit(rng: &mut ChaCha8Rng) -> f64 {
 ///
 /// Each candidate takes a centre uniformly in the bounding square and a radius
 /// r = (D2 + (D1 − D2)·q3)/2; it is rejected if it overlaps a placed aggregate (centre distance
-/// below the sum of radii, seed step 3) or is not wholly inside the disk (SPEC §2, assumed).
+/// below the sum of radii, seed step 3) or is not wholly inside the disk (docs/model.md §2, assumed).
 /// So that the area fraction lands on Pa instead of overshooting it by up to one aggregate, a
 /// candidate larger than the remaining area is shrunk to fill it exactly, as long as it stays at
 /// least D2 across; generation stops when the remaining area is below one smallest aggregate.
@@ -105,8 +96,8 @@ pub fn generate(config: &MesoConfig, radius: f64) -> Result<MesoStructure, MesoE
         if attempts >= config.max_attempts {
             return Err(MesoError::Unreachable {
                 pa: config.pa,
-                d_min_mm: config.d_min * 1e3,
-                d_max_mm: config.d_max * 1e3,
+                d_min: config.d_min,
+                d_max: config.d_max,
                 attempts,
                 count: aggregates.len(),
                 reached: placed_area / disk_area,

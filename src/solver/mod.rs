@@ -1,12 +1,15 @@
-//! The solver core: a 2D SPH model of a drying concrete disk.
+//! The solver core: a 2D SPH model of a drying concrete disk (docs/model.md).
 //!
 //! Physics lives in small modules named for it (geometry, meso-structure, kernel, neighbours,
-//! diffusion, …) behind one [`Simulation`] type. The core knows nothing of presets, recordings,
-//! viewers, file watching or the command line: those layers read from it, never the reverse.
+//! diffusion, mechanics, failure, cracks) behind one [`Simulation`] type. The core knows
+//! nothing of presets, recordings, viewers, file watching or the command line: those layers
+//! read from it, never the reverse.
+//!
+//! A new physics is one more [`Effect`]: its stage is built in [`Simulation::new`] only when
+//! the scene names it, and stepped in [`Simulation::step`].
 
 pub mod cracks;
 pub mod diffusion;
-pub mod exact;
 pub mod failure;
 pub mod geometry;
 pub mod kernel;
@@ -15,8 +18,12 @@ pub mod materials;
 pub mod mechanics;
 pub mod meso;
 pub mod neighbours;
+pub mod units;
+pub mod verification;
 
 use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
 
 use cracks::CrackAnalysis;
 use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport};
@@ -28,30 +35,38 @@ use mechanics::{Mechanics, MechanicsOptions, SolveReport};
 use meso::{MesoConfig, MesoError, MesoStructure, Phase};
 use neighbours::NeighbourList;
 
-/// Which physics a scene computes (SPEC §8). Only named effects are built and stepped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Effects {
-    pub diffusion: bool,
-    pub shrinkage: bool,
-    pub cracking: bool,
+/// One physics a scene may compute (docs/model.md §8); each needs the one before it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Effect {
+    /// Humidity moving through the disk and out of its surface.
+    Diffusion,
+    /// The drying-shrinkage stress and the quasi-static mechanics.
+    Shrinkage,
+    /// Failure of over-stressed particles and the cracks they form.
+    Cracking,
 }
 
-impl Effects {
-    pub const DIFFUSION_ONLY: Effects = Effects { diffusion: true, shrinkage: false, cracking: false };
+impl Effect {
+    /// Every effect, in the order of docs/model.md §8.
+    pub const ALL: [Effect; 3] = [Effect::Diffusion, Effect::Shrinkage, Effect::Cracking];
+}
 
-    /// The names, in the order of SPEC §8.
-    pub fn names(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        if self.diffusion {
-            v.push("diffusion");
-        }
-        if self.shrinkage {
-            v.push("shrinkage");
-        }
-        if self.cracking {
-            v.push("cracking");
-        }
-        v
+/// The set of effects a scene computes. Only named effects are built and stepped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Effects(u8);
+
+impl Effects {
+    /// The set of the listed effects.
+    pub fn from_list(list: &[Effect]) -> Self {
+        Effects(list.iter().fold(0, |bits, &e| bits | 1 << e as u8))
+    }
+    pub fn contains(self, effect: Effect) -> bool {
+        self.0 & (1 << effect as u8) != 0
+    }
+    /// The effects in the set, in the order of docs/model.md §8.
+    pub fn list(self) -> Vec<Effect> {
+        Effect::ALL.into_iter().filter(|&e| self.contains(e)).collect()
     }
 }
 
@@ -97,7 +112,7 @@ pub struct SimulationConfig {
     pub time: TimeStepping,
     pub mechanics: MechanicsOptions,
     pub failure: FailureOptions,
-    /// Cracks at least this long are dominant (m; SPEC §7, assumed 10 mm).
+    /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
     pub dominant_crack_length_m: f64,
 }
 
@@ -119,7 +134,7 @@ pub enum StepError {
     Diffusion(#[from] DiffusionError),
 }
 
-/// Wall time spent per stage of the solver (SPEC §15 `timing`).
+/// Wall time spent per stage of the solver (docs/model.md §15 `timing`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StageTimings {
     pub setup: Duration,
@@ -129,7 +144,7 @@ pub struct StageTimings {
     pub cracks: Duration,
 }
 
-/// Work counts per stage, so a report shows which stages ran (SPEC §8).
+/// Work counts per stage, so a report shows which stages ran (docs/model.md §8).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StageCounts {
     pub diffusion_steps: u64,
@@ -140,7 +155,7 @@ pub struct StageCounts {
     pub crack_analyses: u64,
 }
 
-/// The scalar state of the scene at one step (SPEC §7 metrics, §15 `steps`). Metrics of
+/// The scalar state of the scene at one step (docs/model.md §7 metrics, §15 `steps`). Metrics of
 /// effects a scene does not compute are `None`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepMetrics {
@@ -178,6 +193,18 @@ pub struct StepReport {
     pub newly_failed: usize,
 }
 
+/// Failed particles closer than this many spacings belong to one crack (the lattice's direct
+/// and diagonal neighbours, docs/model.md §7).
+pub const CRACK_ADJACENCY_DX: f64 = 1.5;
+/// A crack counts from this length, in spacings (two segments of the spanning tree).
+pub const MIN_CRACK_DX: f64 = 2.0;
+
+/// The crack analysis of one step.
+struct CachedCracks {
+    step: u64,
+    analysis: CrackAnalysis,
+}
+
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
 pub struct Simulation {
     config: SimulationConfig,
@@ -192,10 +219,10 @@ pub struct Simulation {
     mechanics: Option<Mechanics>,
     /// Tensile strength of each real particle (`None`: never fails).
     strength_pa: Vec<Option<f64>>,
-    /// Neighbours within 1.5·dx, for the crack analysis.
+    /// Neighbours within `CRACK_ADJACENCY_DX`·dx, for the crack analysis.
     adjacency: Option<NeighbourList>,
     /// The crack analysis of the current step, computed on demand.
-    crack_cache: Option<(u64, CrackAnalysis)>,
+    crack_cache: Option<CachedCracks>,
     /// The equilibria of the last step.
     last_equilibria: Vec<SolveReport>,
     time_s: f64,
@@ -218,7 +245,7 @@ impl Simulation {
             )));
         }
         let kernel = Kernel::new(config.kernel, config.h_over_dx * config.dx_m);
-        let ring = if config.effects.diffusion {
+        let ring = if config.effects.contains(Effect::Diffusion) {
             config.diffusion.boundary.ring_thickness(config.diffusion.operator, kernel.support())
         } else {
             0.0
@@ -229,7 +256,7 @@ impl Simulation {
         let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
 
         let mut humidity = vec![config.h0; particles.len()];
-        let diffusion = if config.effects.diffusion {
+        let diffusion = if config.effects.contains(Effect::Diffusion) {
             let diffusivity: Vec<f64> =
                 phases.iter().map(|&p| config.dh_m2_per_s * config.materials.of(p).diffusivity_ratio).collect();
             let mut d =
@@ -254,16 +281,16 @@ impl Simulation {
             _ => config.time.dt_initial_s,
         };
 
-        let mechanics = config.effects.shrinkage.then(|| {
+        let mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
             Mechanics::new(&particles, &neighbours, &kernel, &phases, &config.materials, config.alpha, config.mechanics)
         });
         let strength_pa =
             phases[..particles.n_real].iter().map(|&p| config.materials.of(p).tensile_strength_pa).collect();
-        let adjacency = config.effects.cracking.then(|| {
+        let adjacency = config.effects.contains(Effect::Cracking).then(|| {
             NeighbourList::build(
                 &particles.x[..particles.n_real],
                 &particles.y[..particles.n_real],
-                1.5 * config.dx_m * (1.0 + 1e-9),
+                CRACK_ADJACENCY_DX * config.dx_m * (1.0 + 1e-9),
             )
         });
 
@@ -362,17 +389,17 @@ impl Simulation {
 
     /// Failure flag of each real particle (1 failed), when the scene has `cracking`.
     pub fn damage(&self) -> Option<Vec<f32>> {
-        if !self.config.effects.cracking {
+        if !self.config.effects.contains(Effect::Cracking) {
             return None;
         }
         self.mechanics.as_ref().map(|m| m.intact().iter().map(|&ok| if ok { 0.0 } else { 1.0 }).collect())
     }
 
-    /// The cracks of the current state (SPEC §7), when the scene has `cracking`; computed once
-    /// per step.
+    /// The cracks of the current state (docs/model.md §7), when the scene has `cracking`;
+    /// computed once per step.
     pub fn cracks(&mut self) -> Option<&CrackAnalysis> {
         let (Some(m), Some(adjacency)) = (self.mechanics.as_ref(), self.adjacency.as_ref()) else { return None };
-        if self.crack_cache.as_ref().map(|c| c.0) != Some(self.step) {
+        if self.crack_cache.as_ref().map(|c| c.step) != Some(self.step) {
             let t0 = Instant::now();
             let failed: Vec<bool> = m.intact().iter().map(|&ok| !ok).collect();
             let analysis = cracks::analyse(
@@ -380,19 +407,19 @@ impl Simulation {
                 adjacency,
                 self.phases(),
                 &failed,
-                2.0 * self.config.dx_m,
+                MIN_CRACK_DX * self.config.dx_m,
                 self.config.dominant_crack_length_m,
             );
             self.timings.cracks += t0.elapsed();
             self.counts.crack_analyses += 1;
-            self.crack_cache = Some((self.step, analysis));
+            self.crack_cache = Some(CachedCracks { step: self.step, analysis });
         }
-        self.crack_cache.as_ref().map(|c| &c.1)
+        self.crack_cache.as_ref().map(|c| &c.analysis)
     }
 
     /// The crack analysis of the current step if [`Self::cracks`] has computed it.
     pub fn cracks_cached(&self) -> Option<&CrackAnalysis> {
-        self.crack_cache.as_ref().filter(|c| c.0 == self.step).map(|c| &c.1)
+        self.crack_cache.as_ref().filter(|c| c.step == self.step).map(|c| &c.analysis)
     }
 
     /// The metrics of the current state.
@@ -400,9 +427,13 @@ impl Simulation {
         let max_principal_stress_mpa = self
             .mechanics
             .as_ref()
-            .map(|m| m.max_principal_stress().into_iter().fold(f64::NEG_INFINITY, f64::max) * 1e-6);
+            .map(|m| m.max_principal_stress().into_iter().fold(f64::NEG_INFINITY, f64::max) * units::MPA_PER_PA);
         let n_real = self.particles.n_real as f64;
-        let crack = self.cracks().map(|c| (c.failed as f64 / n_real, c.count, c.total_length_m * 1e3, c.dominant));
+        let cracks = self.cracks();
+        let failed_fraction = cracks.map(|c| c.failed as f64 / n_real);
+        let crack_count = cracks.map(|c| c.count);
+        let crack_length_mm = cracks.map(|c| c.total_length_m * units::MM_PER_M);
+        let dominant_cracks = cracks.map(|c| c.dominant);
         let h = self.humidity();
         let (lo, hi) = h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         let sum: f64 = h.iter().sum();
@@ -413,10 +444,10 @@ impl Simulation {
             total_moisture_m2: sum * self.particles.volume(),
             min_humidity: lo,
             max_humidity: hi,
-            failed_fraction: crack.map(|c| c.0),
-            crack_count: crack.map(|c| c.1),
-            crack_length_mm: crack.map(|c| c.2),
-            dominant_cracks: crack.map(|c| c.3),
+            failed_fraction,
+            crack_count,
+            crack_length_mm,
+            dominant_cracks,
             max_principal_stress_mpa,
             equilibria: self.mechanics.as_ref().map(|_| self.last_equilibria.len()),
             mechanics_iterations: self
@@ -494,7 +525,7 @@ impl Simulation {
         Ok(StepReport { step: self.step, time_s: self.time_s, diffusion: diffusion_report, equilibria, newly_failed })
     }
 
-    /// Quasi-static mechanics after a humidity change (SPEC §6): re-solve if the shrinkage
+    /// Quasi-static mechanics after a humidity change (docs/model.md §6): re-solve if the shrinkage
     /// strain moved by more than its tolerance, then, with `cracking`, fail over-stressed
     /// particles and re-solve until none fails (or the round budget is spent, a warning).
     fn step_mechanics(&mut self) -> (Vec<SolveReport>, usize) {
@@ -521,7 +552,7 @@ impl Simulation {
         }
         self.timings.mechanics += t0.elapsed();
         let mut newly_failed = 0;
-        if self.config.effects.cracking {
+        if self.config.effects.contains(Effect::Cracking) {
             let mut rounds = 0;
             let cap = self.config.mechanics.round_iterations;
             // Whether the stresses come from a full solve (then an empty round ends the step).

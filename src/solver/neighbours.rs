@@ -103,11 +103,6 @@ impl NeighbourList {
     pub fn of(&self, i: usize) -> &[u32] {
         &self.indices[self.offsets[i]..self.offsets[i + 1]]
     }
-
-    /// Total number of (directed) pairs.
-    pub fn pair_count(&self) -> usize {
-        self.indices.len()
-    }
 }
 
 #[cfg(test)]

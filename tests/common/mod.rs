@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use workbench::preset::{parse_set, Preset};
-use workbench::solver::exact::DiskDrying;
+use workbench::config::{parse_set, Preset};
+use workbench::solver::verification::exact::DiskDrying;
 use workbench::solver::{Simulation, SimulationConfig};
 
 pub fn repo() -> PathBuf {
@@ -28,12 +28,12 @@ pub fn config(name: &str, sets: &[&str]) -> SimulationConfig {
 
 /// The 16 schemes of the seed's Table 2.
 pub fn schemes() -> Vec<String> {
-    workbench::batch::schemes()
+    workbench::commands::run_all::schemes()
 }
 
 /// Relative L2 error of (h − h_b) against the exact disk solution at Fourier number τ.
 pub fn relative_l2_error(sim: &Simulation, exact: &DiskDrying, tau: f64) -> f64 {
-    workbench::study::humidity_l2_error(sim, exact, tau)
+    workbench::solver::verification::humidity_l2_error(sim, exact, tau)
 }
 
 /// The workbench binary.

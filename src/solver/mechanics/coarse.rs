@@ -3,7 +3,7 @@
 //! particles (additive two-level Schwarz with a rigid-body coarse space, the cheapest relative
 //! of smoothed-aggregation multigrid for elasticity).
 //!
-//! Jacobi alone needs iterations in proportion to the disk's width in particles (SPEC §6:
+//! Jacobi alone needs iterations in proportion to the disk's width in particles (docs/model.md §6:
 //! hundreds to thousands); the coarse space carries the long-wavelength part of the solution,
 //! leaving the smoother the part that varies within a block, so the count falls to the order
 //! of the block width. The coarse matrix Z^T K Z is found by probing K with the block modes,
@@ -13,7 +13,7 @@
 use rayon::prelude::*;
 
 use super::total_lagrangian::TotalLagrangian;
-use super::{Materials, Topology};
+use super::{Materials, Terms, Topology};
 
 pub(super) struct Coarse {
     /// Block of each particle.
@@ -43,10 +43,11 @@ impl Coarse {
     /// the kernel support: i couples to j through their common neighbours), so that K of one
     /// block reaches only its 3×3 neighbourhood — which the colouring and the band assume.
     /// (At the default h = 1.3 dx the reach is 5.2 dx; at h = 2 dx it is 8 dx.)
-    pub(super) fn new(topo: &Topology, side: usize) -> Self {
+    /// `min_side` bounds the side from below whatever the reach.
+    pub(super) fn new(topo: &Topology, side: usize, min_side: usize) -> Self {
         let support = topo.sep.iter().map(|s| s[0].hypot(s[1])).fold(0.0, f64::max);
         let reach = (2.0 * support / topo.dx - 1e-9).ceil() as usize;
-        let h = side.max(reach).max(6) as f64 * topo.dx;
+        let h = side.max(reach).max(min_side) as f64 * topo.dx;
         // Blocks numbered row by row of the block grid, so that coupled blocks (3×3
         // neighbourhoods) have nearby numbers and the coarse matrix is banded.
         let key_of = |p: &[f64; 2]| [(p[0] / h).floor() as i64, (p[1] / h).floor() as i64];
@@ -149,7 +150,7 @@ impl Coarse {
                     let b = self.block_of[i] as usize;
                     probe[i] = if chosen(b) { self.mode(i, m) } else { [0.0; 2] };
                 }
-                tl.apply(topo, mat, &probe, false, true, &mut response);
+                tl.apply(topo, mat, &probe, Terms::Stiffness, &mut response);
                 // Row (b', m') of column (b, m) is z_{b',m'} · (K z_{b,m}); the response in
                 // block b' comes from the one chosen block in its 3×3 neighbourhood.
                 for i in 0..n {

@@ -1,5 +1,5 @@
 //! The seed's SPH solid (seed eqs. 5–6, 17–19) brought to rest by damped dynamic relaxation
-//! (SPEC §6).
+//! (docs/model.md §6).
 //!
 //! Each iteration is one explicit step in fictitious time: the velocity gradient (plain SPH
 //! gradient, as the seed writes it) updates the density by continuity (p = K (ρ/ρ0 − 1)) and
@@ -19,24 +19,25 @@
 
 use rayon::prelude::*;
 
-use super::{Mechanics, SolveReport};
+use super::{EquilibriumSolver, MechanicsOptions, Model, SolveReport, Terms};
+use crate::solver::kernel::SINGULARITY_REGULARISER;
 use crate::solver::linalg::CHUNK;
 
 /// Dynamic-relaxation state carried between solves (the warm start).
-pub(super) struct DrState {
+struct DrState {
     /// Velocity in fictitious time (m per step).
-    pub(super) v: Vec<[f64; 2]>,
+    v: Vec<[f64; 2]>,
     /// Physical density, evolved by the continuity equation.
-    pub(super) rho: Vec<f64>,
+    rho: Vec<f64>,
     /// Deviatoric stress [xx, yy, xy, zz] (Pa), evolved by Hooke's law in rate form.
-    pub(super) tau: Vec<[f64; 4]>,
+    tau: Vec<[f64; 4]>,
     /// Fictitious density per particle: equal wave speed C·h per step everywhere.
-    pub(super) rho_fictitious: Vec<f64>,
+    rho_fictitious: Vec<f64>,
 }
 
 impl DrState {
     /// Failed particles carry nothing: their state restarts from rest.
-    pub(super) fn on_failure(&mut self, failed: &[usize], density: &[f64]) {
+    fn on_failure(&mut self, failed: &[usize], density: &[f64]) {
         for &i in failed {
             self.v[i] = [0.0; 2];
             self.tau[i] = [0.0; 4];
@@ -48,23 +49,72 @@ impl DrState {
 /// Courant number of the dynamic relaxation (wave speed × step / h).
 const DR_COURANT: f64 = 0.3;
 
-pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
-    let n = m.topo.n;
-    let h = m.kernel.h();
-    let volume = m.topo.volume;
-    if m.dr.is_none() {
+/// Upper bound of the damping factor c: below 2, the velocity update stays a contraction even
+/// when the Rayleigh-quotient estimate of the lowest frequency overshoots.
+const MAX_DAMPING: f64 = 1.9;
+
+/// The seed's SPH solid, relaxed to rest; it owns the fictitious motion between solves.
+pub(super) struct DynamicRelaxation {
+    options: MechanicsOptions,
+    state: Option<DrState>,
+}
+
+impl DynamicRelaxation {
+    pub(super) fn new(options: &MechanicsOptions) -> Self {
+        DynamicRelaxation { options: *options, state: None }
+    }
+}
+
+impl EquilibriumSolver for DynamicRelaxation {
+    fn solve(
+        &mut self,
+        model: &Model,
+        u: &mut [[f64; 2]],
+        stress: &mut Vec<[f64; 3]>,
+        max_iterations: usize,
+    ) -> SolveReport {
+        let dr = self.state.get_or_insert_with(|| DrState::at_rest(model));
+        relax(model, &self.options, dr, u, stress, max_iterations)
+    }
+
+    fn on_failure(&mut self, model: &Model, failed: &[usize]) {
+        if let Some(dr) = self.state.as_mut() {
+            dr.on_failure(failed, &model.density);
+        }
+    }
+}
+
+impl DrState {
+    /// At rest at the physical density, with the fictitious density that gives every particle
+    /// the same wave speed C·h per step.
+    fn at_rest(m: &Model) -> Self {
+        let n = m.topo.n;
+        let h = m.kernel.h();
         let rho_fictitious = (0..n)
             .map(|i| {
                 let e = &m.mat.elastic[i];
                 (e.bulk + 4.0 * e.mu / 3.0) / (DR_COURANT * h).powi(2)
             })
             .collect();
-        m.dr = Some(DrState { v: vec![[0.0; 2]; n], rho: m.density.clone(), tau: vec![[0.0; 4]; n], rho_fictitious });
+        DrState { v: vec![[0.0; 2]; n], rho: m.density.clone(), tau: vec![[0.0; 4]; n], rho_fictitious }
     }
+}
+
+/// Relaxes from the warm start (`u`, `dr`) for at most `max_iterations` steps; writes the
+/// stress of the end state into `stress` (left as it was when there is no load).
+fn relax(
+    m: &Model,
+    opts: &MechanicsOptions,
+    dr: &mut DrState,
+    u: &mut [[f64; 2]],
+    stress: &mut Vec<[f64; 3]>,
+    max_iterations: usize,
+) -> SolveReport {
+    let n = m.topo.n;
+    let h = m.kernel.h();
+    let volume = m.topo.volume;
     let w_ref = m.kernel.value(m.topo.dx);
-    let opts = m.options;
     let c_fict = DR_COURANT * h;
-    let mut dr = m.dr.take().expect("created above");
     let active = |i: usize, j: usize| m.intact[i] && m.intact[j];
 
     // Physical force on every particle for the current state; with `shrinkage_only` the
@@ -141,12 +191,11 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
         (f, sigma)
     };
 
-    let (load, _) = force(&dr, true);
+    let (load, _) = force(dr, true);
     let load_norm = load.iter().map(|f| f[0] * f[0] + f[1] * f[1]).sum::<f64>().sqrt();
     let mut report = SolveReport::default();
     if load_norm == 0.0 {
         report.converged = true;
-        m.dr = Some(dr);
         return report;
     }
     let tolerance = opts.tolerance * load_norm;
@@ -155,13 +204,13 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
     let mut previous_force: Option<Vec<[f64; 2]>> = None;
     let mut last_du: Vec<[f64; 2]> = vec![[0.0; 2]; n];
     loop {
-        let (f, sigma) = force(&dr, false);
-        // Hourglass control (SPEC §6): the plain SPH gradient leaves zero-energy modes
+        let (f, sigma) = force(dr, false);
+        // Hourglass control (docs/model.md §6): the plain SPH gradient leaves zero-energy modes
         // that would never settle; the same penalty as the total-Lagrangian solver's.
         let mut f = f;
         if opts.hourglass > 0.0 {
             let mut hg = vec![[0.0; 2]; n];
-            m.tl.apply(&m.topo, &m.mat, &m.u, false, false, &mut hg);
+            m.tl.apply(&m.topo, &m.mat, u, Terms::HourglassOnly, &mut hg);
             for (fi, hi) in f.iter_mut().zip(&hg) {
                 fi[0] -= hi[0];
                 fi[1] -= hi[1];
@@ -173,11 +222,11 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
             (0..n).map(|i| 0.5 * dr.rho_fictitious[i] * volume * (dr.v[i][0].powi(2) + dr.v[i][1].powi(2))).sum();
         if residual <= tolerance || !residual.is_finite() {
             report.converged = residual.is_finite();
-            m.stress = sigma;
+            *stress = sigma;
             break;
         }
-        if report.iterations >= opts.max_iterations {
-            m.stress = sigma;
+        if report.iterations >= max_iterations {
+            *stress = sigma;
             break;
         }
 
@@ -190,7 +239,7 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
                 den += dr.rho_fictitious[i] * volume * (du[0] * du[0] + du[1] * du[1]);
             }
             if den > 0.0 && num > 0.0 {
-                damping = (2.0 * (num / den).sqrt()).min(1.9);
+                damping = (2.0 * (num / den).sqrt()).min(MAX_DAMPING);
             }
         }
         // Velocity update with viscous damping c (step 1), plus artificial viscosity of
@@ -217,7 +266,7 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
                         continue;
                     }
                     let r2 = x[0] * x[0] + x[1] * x[1];
-                    let mu = h * vx / (r2 + 0.01 * h * h);
+                    let mu = h * vx / (r2 + SINGULARITY_REGULARISER * h * h);
                     let rho_bar = 0.5 * (rho_f[i] + rho_f[j]);
                     let pi = (-opts.viscosity_alpha * c_fict * mu + opts.viscosity_beta * mu * mu) / rho_bar;
                     let g = m.topo.grad_raw[p];
@@ -239,7 +288,7 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
                 let a = f[i][k] / m_f + visc[i][k];
                 dr.v[i][k] = ((2.0 - damping) * dr.v[i][k] + 2.0 * a) / (2.0 + damping);
                 last_du[i][k] = dr.v[i][k];
-                m.u[i][k] += dr.v[i][k];
+                u[i][k] += dr.v[i][k];
             }
         }
         // Continuity and Hooke's law in rate form, from the plain SPH velocity gradient.
@@ -288,7 +337,6 @@ pub(super) fn solve(m: &mut Mechanics) -> SolveReport {
         previous_force = Some(f);
         report.iterations += 1;
     }
-    m.dr = Some(dr);
-    m.remove_rigid_motion();
+    m.remove_rigid_motion(u);
     report
 }

@@ -1,4 +1,4 @@
-//! The lattice form of the total-Lagrangian operator's pair data (SPEC §1, §6).
+//! The lattice form of the total-Lagrangian operator's pair data (docs/model.md §1, §6).
 //!
 //! The particles sit on a square lattice and the reference configuration never moves, so the
 //! geometry of a pair — V_j ∇_i W_ij, x_ij and W_ij — depends only on the lattice offset from i
@@ -47,8 +47,18 @@ pub(super) struct LatticeStencil {
     wide: bool,
 }
 
-/// A stencil entry: lattice offset, V ∇W, x_ij and W.
-type Entry = ([i64; 2], [f64; 2], [f64; 2], f64);
+/// A stencil entry in exact (f64) geometry.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    /// Lattice offset (x, y) from i to j.
+    offset: [i64; 2],
+    /// V_j ∇_i W_ij.
+    grad: [f64; 2],
+    /// x_j − x_i.
+    sep: [f64; 2],
+    /// W_ij.
+    w: f64,
+}
 
 /// The particles of one grid row: `count` consecutive particles from `first`, in the cells
 /// from column `x_lo` on.
@@ -101,10 +111,10 @@ impl LatticeStencil {
                 let j = topo.nbrs[p] as usize;
                 let d = [coords[j][0] - coords[i][0], coords[j][1] - coords[i][1]];
                 let e = *index.entry(d).or_insert_with(|| {
-                    exact.push((d, topo.grad_raw[p], topo.sep[p], topo.w[p]));
+                    exact.push(Entry { offset: d, grad: topo.grad_raw[p], sep: topo.sep[p], w: topo.w[p] });
                     exact.len() as u32 - 1
                 });
-                let (_, g, s, w) = exact[e as usize];
+                let Entry { grad: g, sep: s, w, .. } = exact[e as usize];
                 let same = (g[0] - topo.grad_raw[p][0]).abs().max((g[1] - topo.grad_raw[p][1]).abs())
                     <= SAME_GEOMETRY * g_scale
                     && (s[0] - topo.sep[p][0]).abs().max((s[1] - topo.sep[p][1]).abs()) <= SAME_GEOMETRY * dx
@@ -117,14 +127,14 @@ impl LatticeStencil {
         }
         // The reverse offset gets exactly the negated gradient and separation (and the same W).
         for k in 0..exact.len() {
-            let (d, g, s, w) = exact[k];
+            let Entry { offset: d, grad: g, sep: s, w } = exact[k];
             if (d[1], d[0]) > (0, 0) {
                 if let Some(&r) = index.get(&[-d[0], -d[1]]) {
-                    exact[r as usize] = ([-d[0], -d[1]], [-g[0], -g[1]], [-s[0], -s[1]], w);
+                    exact[r as usize] = Entry { offset: [-d[0], -d[1]], grad: [-g[0], -g[1]], sep: [-s[0], -s[1]], w };
                 }
             }
         }
-        let reach = exact.iter().map(|e| e.0[0].abs().max(e.0[1].abs())).max().unwrap_or(0);
+        let reach = exact.iter().map(|e| e.offset[0].abs().max(e.offset[1].abs())).max().unwrap_or(0);
         let lo_x = coords.iter().map(|c| c[0]).min()? - reach;
         let hi_x = coords.iter().map(|c| c[0]).max()? + reach;
         let lo_y = coords.iter().map(|c| c[1]).min()? - reach;
@@ -158,7 +168,7 @@ impl LatticeStencil {
                 return None;
             }
         }
-        let offset: Vec<[isize; 2]> = exact.iter().map(|e| [e.0[0] as isize, e.0[1] as isize]).collect();
+        let offset: Vec<[isize; 2]> = exact.iter().map(|e| [e.offset[0] as isize, e.offset[1] as isize]).collect();
         // Every particle within the stencil of another must be one of its listed neighbours
         // (else the lists were not the full support): count the occupied stencil cells.
         let occupied = |c: u32, o: &[isize; 2]| {
@@ -176,9 +186,9 @@ impl LatticeStencil {
             width,
             rows,
             offset,
-            grad: exact.iter().map(|e| [f(e.1[0]), f(e.1[1])]).collect(),
-            sep: exact.iter().map(|e| [f(e.2[0]), f(e.2[1])]).collect(),
-            w: exact.iter().map(|e| f(e.3 / (e.2[0] * e.2[0] + e.2[1] * e.2[1]))).collect(),
+            grad: exact.iter().map(|e| [f(e.grad[0]), f(e.grad[1])]).collect(),
+            sep: exact.iter().map(|e| [f(e.sep[0]), f(e.sep[1])]).collect(),
+            w: exact.iter().map(|e| f(e.w / (e.sep[0] * e.sep[0] + e.sep[1] * e.sep[1]))).collect(),
             exact,
             entry_of_pair,
             wide: wide_vectors(),
@@ -192,10 +202,10 @@ impl LatticeStencil {
         for (p, e) in self.entry_of_pair.iter().enumerate() {
             match e {
                 Some(e) => {
-                    let (_, g, s, w) = self.exact[*e as usize];
-                    topo.grad_raw[p] = g;
-                    topo.sep[p] = s;
-                    topo.w[p] = w;
+                    let entry = self.exact[*e as usize];
+                    topo.grad_raw[p] = entry.grad;
+                    topo.sep[p] = entry.sep;
+                    topo.w[p] = entry.w;
                 }
                 None => {
                     topo.grad_raw[p] = [0.0; 2];

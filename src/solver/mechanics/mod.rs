@@ -1,5 +1,5 @@
 //! Quasi-static SPH solid mechanics under drying shrinkage (seed §2.2, §3.2 eqs. 15–17;
-//! SPEC §5–6).
+//! docs/model.md §5–6).
 //!
 //! Plane strain, small strain, reference configuration fixed: drying takes days and elastic
 //! waves cross the disk in ~20 µs, so the mechanics is brought to equilibrium after each
@@ -10,14 +10,18 @@
 //! particle carries nothing, and every pair with a failed end stops interacting (η_ij = η_i η_j,
 //! seed eqs. 18–19), so a line of failed particles is a traction-free crack.
 //!
-//! Two solvers:
-//! - [`MechanicsSolverKind::TotalLagrangianCg`] (default, [`total_lagrangian`]): corrected-
-//!   gradient SPH whose forces derive from an energy, solved by block-Jacobi CG.
+//! [`Mechanics`] holds the state (displacement, stress, which particles are intact) and the
+//! fixed [`Model`] it is solved on; the equilibrium itself is a strategy behind
+//! [`EquilibriumSolver`]:
+//! - [`MechanicsSolverKind::TotalLagrangianCg`] (default, [`cg`] on the operator of
+//!   [`total_lagrangian`]): corrected-gradient SPH whose forces derive from an energy, solved by
+//!   conjugate gradients with a two-level preconditioner ([`coarse`]).
 //! - [`MechanicsSolverKind::DynamicRelaxation`] ([`dynamic_relaxation`]): the seed's
 //!   formulation, driven to rest by damped dynamic relaxation.
 //!
-//! Both add the same hourglass penalty against zero-energy modes (SPEC §6) and remove the
-//! free body's rigid motion after each solve.
+//! Both add the same hourglass penalty against zero-energy modes (docs/model.md §6) and remove
+//! the free body's rigid motion after each solve. A new constitutive term goes into the
+//! operator as one more [`Terms`] choice; a new solver is one more [`EquilibriumSolver`].
 
 /// Re-slices each named slice to exactly `len` values (`mut`: mutably), so that a loop over
 /// `0..len` indexing them runs without bounds checks and vectorises.
@@ -26,41 +30,28 @@ macro_rules! exactly {
     ($len:expr; $($v:ident),+) => { $(let $v = &$v[..$len];)+ };
 }
 
+mod cg;
 mod coarse;
 mod dynamic_relaxation;
 mod lattice;
 mod total_lagrangian;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use super::geometry::ParticleSet;
 use super::kernel::Kernel;
-use super::linalg;
 use super::materials::Materials as PhaseMaterials;
 use super::meso::Phase;
 use super::neighbours::NeighbourList;
-use coarse::Coarse;
-use dynamic_relaxation::DrState;
 use total_lagrangian::TotalLagrangian;
 
-/// Which quasi-static solver (SPEC §6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which quasi-static solver (docs/model.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum MechanicsSolverKind {
     TotalLagrangianCg,
     DynamicRelaxation,
-}
-
-impl MechanicsSolverKind {
-    pub const ALL: [Self; 2] = [Self::TotalLagrangianCg, Self::DynamicRelaxation];
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::TotalLagrangianCg => "total_lagrangian_cg",
-            Self::DynamicRelaxation => "dynamic_relaxation",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|o| o.name() == s)
-    }
 }
 
 /// Numerical options of the mechanics.
@@ -99,6 +90,26 @@ pub struct SolveReport {
     /// Kinetic energy at the end (dynamic relaxation only; 0 for CG), J per m of thickness.
     pub kinetic_energy: f64,
     pub converged: bool,
+}
+
+/// Which terms of the energy's gradient ∂Π/∂u one application of the operator includes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Terms {
+    /// Elastic, hourglass and shrinkage: at u = 0, minus the shrinkage load f_s.
+    WithShrinkage,
+    /// Elastic and hourglass: the stiffness K u.
+    Stiffness,
+    /// The hourglass penalty alone (added to the seed's forces by the dynamic relaxation).
+    HourglassOnly,
+}
+
+impl Terms {
+    fn shrinkage(self) -> bool {
+        self == Terms::WithShrinkage
+    }
+    fn elastic(self) -> bool {
+        self != Terms::HourglassOnly
+    }
 }
 
 /// Lamé constants and bulk modulus of one particle (plane strain uses the 3D constants).
@@ -142,6 +153,16 @@ impl Topology {
     }
 }
 
+/// The geometry of one pair (i, j) as the topology is built.
+struct PairGeometry {
+    /// V_j ∇_i W_ij.
+    grad: [f64; 2],
+    /// x_j − x_i.
+    sep: [f64; 2],
+    /// W_ij.
+    w: f64,
+}
+
 /// Per-particle material state the operators read.
 struct Materials {
     elastic: Vec<Elastic>,
@@ -149,32 +170,82 @@ struct Materials {
     shrinkage_stress: Vec<f64>,
 }
 
-/// The mechanical state and operators of the real particles.
-pub struct Mechanics {
-    options: MechanicsOptions,
+/// What every equilibrium solver works on: the fixed geometry and materials, the shrinkage
+/// load of the moment, which particles are intact, and the operator built from them.
+pub(super) struct Model {
     topo: Topology,
     mat: Materials,
-    /// α of each particle (scheme α × phase ratio).
-    alpha: Vec<f64>,
+    /// Physical density (kg/m³) of each particle (the seed's formulation evolves it).
     density: Vec<f64>,
     /// η: intact (true) or failed.
     intact: Vec<bool>,
     tl: TotalLagrangian,
+    kernel: Kernel,
+}
+
+impl Model {
+    /// Removes the mean translation and rotation of the intact particles (the free body's
+    /// rigid modes, docs/model.md §6), which the energy does not see.
+    fn remove_rigid_motion(&self, u: &mut [[f64; 2]]) {
+        let active: Vec<usize> = (0..self.topo.n).filter(|&i| self.intact[i]).collect();
+        if active.is_empty() {
+            return;
+        }
+        let pos = &self.topo.pos;
+        let m = active.len() as f64;
+        let (mut cx, mut cy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
+        for &i in &active {
+            cx += pos[i][0];
+            cy += pos[i][1];
+            tx += u[i][0];
+            ty += u[i][1];
+        }
+        let (cx, cy, tx, ty) = (cx / m, cy / m, tx / m, ty / m);
+        // Least-squares rotation ω about the centroid: Σ r × (u − t) / Σ |r|².
+        let (mut num, mut den) = (0.0, 0.0);
+        for &i in &active {
+            let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
+            num += rx * (u[i][1] - ty) - ry * (u[i][0] - tx);
+            den += rx * rx + ry * ry;
+        }
+        let omega = if den > 0.0 { num / den } else { 0.0 };
+        for &i in &active {
+            let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
+            u[i][0] -= tx - omega * ry;
+            u[i][1] -= ty + omega * rx;
+        }
+    }
+}
+
+/// A quasi-static solver: brings the displacement to equilibrium with the model's current
+/// shrinkage load. Each solver owns whatever it carries from one solve to the next.
+trait EquilibriumSolver: Send {
+    /// Solves from the warm start `u` with at most `max_iterations` iterations and writes the
+    /// stress [σxx, σyy, σxy] (Pa) of the result into `stress`.
+    fn solve(
+        &mut self,
+        model: &Model,
+        u: &mut [[f64; 2]],
+        stress: &mut Vec<[f64; 3]>,
+        max_iterations: usize,
+    ) -> SolveReport;
+    /// The given particles have just failed (the model's operator is already rebuilt).
+    fn on_failure(&mut self, model: &Model, failed: &[usize]);
+}
+
+/// The mechanical state and operators of the real particles.
+pub struct Mechanics {
+    options: MechanicsOptions,
+    model: Model,
+    solver: Box<dyn EquilibriumSolver>,
+    /// α of each particle (scheme α × phase ratio).
+    alpha: Vec<f64>,
     /// Displacement (m).
     u: Vec<[f64; 2]>,
     /// The α(h0 − h) at the last solve, for the re-solve test.
     solved_strain: Vec<f64>,
     /// Stress [xx, yy, xy] (Pa) of the last solve.
     stress: Vec<[f64; 3]>,
-    dr: Option<DrState>,
-    kernel: Kernel,
-    /// Two-level preconditioner of the CG solver, whether K changed since it was built, the
-    /// solves since, and the iterations of the first solve after it was built.
-    coarse: Option<Coarse>,
-    coarse_stale: bool,
-    solves_since_coarse: usize,
-    coarse_baseline_iterations: usize,
-    last_iterations: usize,
 }
 
 impl Mechanics {
@@ -197,7 +268,7 @@ impl Mechanics {
             nbrs.extend(neighbours.of(i).iter().copied().filter(|&j| (j as usize) < n));
             offsets.push(nbrs.len());
         }
-        let pair_data: Vec<([f64; 2], [f64; 2], f64)> = (0..n)
+        let pairs: Vec<PairGeometry> = (0..n)
             .into_par_iter()
             .flat_map_iter(|i| {
                 let (offsets, nbrs) = (&offsets, &nbrs);
@@ -205,7 +276,11 @@ impl Mechanics {
                     let j = nbrs[p] as usize;
                     let (rx, ry) = (particles.x[i] - particles.x[j], particles.y[i] - particles.y[j]);
                     let (gx, gy) = kernel.gradient(rx, ry);
-                    ([volume * gx, volume * gy], [-rx, -ry], kernel.value((rx * rx + ry * ry).sqrt()))
+                    PairGeometry {
+                        grad: [volume * gx, volume * gy],
+                        sep: [-rx, -ry],
+                        w: kernel.value((rx * rx + ry * ry).sqrt()),
+                    }
                 })
             })
             .collect();
@@ -222,9 +297,9 @@ impl Mechanics {
             dx: particles.dx,
             offsets,
             nbrs,
-            grad_raw: pair_data.iter().map(|d| d.0).collect(),
-            sep: pair_data.iter().map(|d| d.1).collect(),
-            w: pair_data.iter().map(|d| d.2).collect(),
+            grad_raw: pairs.iter().map(|d| d.grad).collect(),
+            sep: pairs.iter().map(|d| d.sep).collect(),
+            w: pairs.iter().map(|d| d.w).collect(),
             pos: (0..n).map(|i| [particles.x[i], particles.y[i]]).collect(),
             elastic: elastic.clone(),
             youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
@@ -234,24 +309,26 @@ impl Mechanics {
             st.snap(&mut topo);
         }
         let tl = TotalLagrangian::new(&topo, options.hourglass, stencil);
-        Mechanics {
-            options,
+        let model = Model {
             mat: Materials { elastic, shrinkage_stress: vec![0.0; n] },
-            alpha: phases[..n].iter().map(|&p| alpha * materials.of(p).shrinkage_ratio).collect(),
             density: phases[..n].iter().map(|&p| materials.of(p).density_kg_m3).collect(),
             intact: vec![true; n],
             tl,
+            kernel: *kernel,
+            topo,
+        };
+        let solver: Box<dyn EquilibriumSolver> = match options.solver {
+            MechanicsSolverKind::TotalLagrangianCg => Box::new(cg::ConjugateGradient::new(&options)),
+            MechanicsSolverKind::DynamicRelaxation => Box::new(dynamic_relaxation::DynamicRelaxation::new(&options)),
+        };
+        Mechanics {
+            options,
+            model,
+            solver,
+            alpha: phases[..n].iter().map(|&p| alpha * materials.of(p).shrinkage_ratio).collect(),
             u: vec![[0.0; 2]; n],
             solved_strain: vec![0.0; n],
             stress: vec![[0.0; 3]; n],
-            dr: None,
-            kernel: *kernel,
-            coarse: None,
-            coarse_stale: true,
-            solves_since_coarse: 0,
-            coarse_baseline_iterations: 0,
-            last_iterations: 0,
-            topo,
         }
     }
 
@@ -263,27 +340,21 @@ impl Mechanics {
     /// the particles are on one lattice) or on the per-pair arrays it is built from. Both give
     /// the same forces to rounding; benchmarks and tests switch between them.
     pub fn set_lattice_operator(&mut self, on: bool) {
-        self.tl.use_lattice = on;
-    }
-
-    /// The internal force K u of displacement `u` (N per m of thickness, shrinkage left out):
-    /// one application of the total-Lagrangian operator, the heart of each CG iteration.
-    pub fn internal_force(&self, u: &[[f64; 2]], out: &mut [[f64; 2]]) {
-        self.tl.apply(&self.topo, &self.mat, u, false, true, out);
+        self.model.tl.use_lattice = on;
     }
 
     /// Whether the lattice stencil is in use.
     pub fn lattice_operator(&self) -> bool {
-        self.tl.use_lattice && self.tl.has_lattice()
+        self.model.tl.use_lattice && self.model.tl.has_lattice()
     }
 
     /// Number of (real) particles.
     pub fn len(&self) -> usize {
-        self.topo.n
+        self.model.topo.n
     }
 
     pub fn is_empty(&self) -> bool {
-        self.topo.n == 0
+        self.model.topo.n == 0
     }
 
     /// Displacements (m).
@@ -298,13 +369,14 @@ impl Mechanics {
 
     /// η per particle.
     pub fn intact(&self) -> &[bool] {
-        &self.intact
+        &self.model.intact
     }
 
     /// Intact particles that crack growth has cut off so that no gradient can be formed at
     /// them (a sliver or fragment of a few particles): they carry no stress.
     pub fn detached(&self) -> Vec<bool> {
-        (0..self.topo.n).map(|i| self.intact[i] && !self.tl.active[i]).collect()
+        let m = &self.model;
+        (0..m.topo.n).map(|i| m.intact[i] && !m.tl.active[i]).collect()
     }
 
     /// Maximum in-plane principal stress (Pa) of each particle.
@@ -316,9 +388,10 @@ impl Mechanics {
     /// change of α(h0 − h) since the last solve.
     pub fn set_humidity(&mut self, humidity: &[f64], h0: f64) -> f64 {
         let mut largest = 0.0f64;
-        for i in 0..self.topo.n {
+        let mat = &mut self.model.mat;
+        for i in 0..self.model.topo.n {
             let strain = self.alpha[i] * (h0 - humidity[i]);
-            self.mat.shrinkage_stress[i] = 3.0 * self.mat.elastic[i].bulk * strain;
+            mat.shrinkage_stress[i] = 3.0 * mat.elastic[i].bulk * strain;
             largest = largest.max((strain - self.solved_strain[i]).abs());
         }
         largest
@@ -332,14 +405,12 @@ impl Mechanics {
     /// Fails the given particles (η = 0): they and every pair touching them stop carrying
     /// load. Irreversible.
     pub fn fail(&mut self, particles: &[usize]) {
+        let m = &mut self.model;
         for &i in particles {
-            self.intact[i] = false;
+            m.intact[i] = false;
         }
-        self.tl.rebuild(&self.topo, &self.intact, Some(particles));
-        self.coarse_stale = true;
-        if let Some(dr) = self.dr.as_mut() {
-            dr.on_failure(particles, &self.density);
-        }
+        m.tl.rebuild(&m.topo, &m.intact, Some(particles));
+        self.solver.on_failure(&self.model, particles);
     }
 
     /// Brings the mechanics to equilibrium with the current shrinkage stress, warm-started from
@@ -349,128 +420,15 @@ impl Mechanics {
     }
 
     /// As [`Self::solve`] with at most `max_iterations` iterations (the inexact solves of the
-    /// failure rounds).
+    /// failure rounds), never more than the options' budget.
     pub fn solve_capped(&mut self, max_iterations: usize) -> SolveReport {
-        let saved = self.options.max_iterations;
-        self.options.max_iterations = max_iterations.min(saved);
-        let report = match self.options.solver {
-            MechanicsSolverKind::TotalLagrangianCg => self.solve_cg(),
-            MechanicsSolverKind::DynamicRelaxation => dynamic_relaxation::solve(self),
-        };
-        self.options.max_iterations = saved;
-        for i in 0..self.topo.n {
-            self.solved_strain[i] = self.mat.shrinkage_stress[i] / (3.0 * self.mat.elastic[i].bulk);
+        let cap = max_iterations.min(self.options.max_iterations);
+        let report = self.solver.solve(&self.model, &mut self.u, &mut self.stress, cap);
+        let mat = &self.model.mat;
+        for i in 0..self.model.topo.n {
+            self.solved_strain[i] = mat.shrinkage_stress[i] / (3.0 * mat.elastic[i].bulk);
         }
         report
-    }
-
-    fn solve_cg(&mut self) -> SolveReport {
-        // After failures the coarse matrix is stale but still a valid (SPD) preconditioner, and
-        // measured nearly as good: rebuild it only when it has visibly lost its grip (twice the
-        // iterations of its first solve) or after fifty solves.
-        let lost_grip = self.last_iterations > 2 * self.coarse_baseline_iterations.max(10);
-        let refresh = self.coarse.is_none() || (self.coarse_stale && (lost_grip || self.solves_since_coarse >= 50));
-        if self.options.coarse_blocks > 0 && refresh {
-            let across = 2.0 * self.topo.pos.iter().map(|p| p[0].abs()).fold(0.0, f64::max) / self.topo.dx;
-            let side = (across / self.options.coarse_blocks as f64).ceil() as usize;
-            let mut c = self.coarse.take().unwrap_or_else(|| Coarse::new(&self.topo, side));
-            c.assemble(&self.topo, &self.mat, &self.tl);
-            self.coarse = Some(c);
-            self.coarse_stale = false;
-            self.solves_since_coarse = 0;
-        }
-        let fresh = self.solves_since_coarse == 0;
-        self.solves_since_coarse += 1;
-        let coarse = self.coarse.as_ref();
-        let (topo, mat, tl) = (&self.topo, &self.mat, &self.tl);
-        let n = topo.n;
-        let zero = vec![[0.0; 2]; n];
-        let mut load = vec![[0.0; 2]; n];
-        tl.apply(topo, mat, &zero, true, true, &mut load);
-        let b: Vec<f64> = load.iter().flat_map(|v| [-v[0], -v[1]]).collect();
-        let b_norm = linalg::dot(&b, &b).sqrt();
-        let mut x: Vec<f64> =
-            if b_norm == 0.0 { vec![0.0; 2 * n] } else { self.u.iter().flat_map(|v| [v[0], v[1]]).collect() };
-        let report = if b_norm == 0.0 {
-            linalg::CgReport { iterations: 0, residual: 0.0, converged: true }
-        } else {
-            // Block-Jacobi: the inverse of each 2×2 diagonal block.
-            let inv: Vec<[f64; 3]> = tl
-                .diag
-                .iter()
-                .map(|d| {
-                    let det = d[0] * d[2] - d[1] * d[1];
-                    [d[2] / det, -d[1] / det, d[0] / det]
-                })
-                .collect();
-            let apply = |p: &[f64], out: &mut [f64]| {
-                tl.apply(topo, mat, bytemuck::cast_slice(p), false, true, bytemuck::cast_slice_mut(out));
-            };
-            let precondition = |r: &[f64], z: &mut [f64]| match coarse {
-                Some(c) => c.precondition(&inv, bytemuck::cast_slice(r), bytemuck::cast_slice_mut(z)),
-                None => z.par_chunks_mut(2).zip(r.par_chunks(2)).zip(inv.par_iter()).with_min_len(1024).for_each(
-                    |((zc, rc), m)| {
-                        zc[0] = m[0] * rc[0] + m[1] * rc[1];
-                        zc[1] = m[1] * rc[0] + m[2] * rc[1];
-                    },
-                ),
-            };
-            linalg::pcg_with(
-                apply,
-                precondition,
-                &b,
-                &mut x,
-                self.options.tolerance * b_norm,
-                self.options.max_iterations,
-            )
-        };
-        for (i, v) in self.u.iter_mut().enumerate() {
-            *v = [x[2 * i], x[2 * i + 1]];
-        }
-        self.last_iterations = report.iterations;
-        if fresh {
-            self.coarse_baseline_iterations = report.iterations;
-        }
-        self.remove_rigid_motion();
-        self.stress = self.tl.stresses(&self.topo, &self.mat, &self.u);
-        SolveReport {
-            iterations: report.iterations,
-            relative_residual: if b_norm > 0.0 { report.residual / b_norm } else { 0.0 },
-            kinetic_energy: 0.0,
-            converged: report.converged,
-        }
-    }
-
-    /// Removes the mean translation and rotation of the intact particles (the free body's
-    /// rigid modes, SPEC §6), which the energy does not see.
-    fn remove_rigid_motion(&mut self) {
-        let active: Vec<usize> = (0..self.topo.n).filter(|&i| self.intact[i]).collect();
-        if active.is_empty() {
-            return;
-        }
-        let pos = &self.topo.pos;
-        let m = active.len() as f64;
-        let (mut cx, mut cy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
-        for &i in &active {
-            cx += pos[i][0];
-            cy += pos[i][1];
-            tx += self.u[i][0];
-            ty += self.u[i][1];
-        }
-        let (cx, cy, tx, ty) = (cx / m, cy / m, tx / m, ty / m);
-        // Least-squares rotation ω about the centroid: Σ r × (u − t) / Σ |r|².
-        let (mut num, mut den) = (0.0, 0.0);
-        for &i in &active {
-            let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
-            num += rx * (self.u[i][1] - ty) - ry * (self.u[i][0] - tx);
-            den += rx * rx + ry * ry;
-        }
-        let omega = if den > 0.0 { num / den } else { 0.0 };
-        for &i in &active {
-            let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
-            self.u[i][0] -= tx - omega * ry;
-            self.u[i][1] -= ty + omega * rx;
-        }
     }
 }
 
@@ -480,7 +438,6 @@ pub fn max_principal(s: [f64; 3]) -> f64 {
     let r = (0.25 * (s[0] - s[1]).powi(2) + s[2] * s[2]).sqrt();
     c + r
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -520,14 +477,14 @@ mod tests {
 
     /// The largest difference between the forces of the lattice and the per-pair operator for
     /// a displacement that is not smooth, relative to the largest force.
-    fn operator_difference(m: &mut Mechanics, shrinkage: bool, elastic: bool) -> f64 {
+    fn operator_difference(m: &mut Mechanics, terms: Terms) -> f64 {
         let n = m.len();
         let u: Vec<[f64; 2]> =
             (0..n).map(|i| [1e-6 * (i as f64 * 0.37).sin(), 1e-6 * (i as f64 * 0.91).cos()]).collect();
         let mut forces = [vec![[0.0; 2]; n], vec![[0.0; 2]; n]];
         for (on, out) in [true, false].into_iter().zip(forces.iter_mut()) {
             m.set_lattice_operator(on);
-            m.tl.apply(&m.topo, &m.mat, &u, shrinkage, elastic, out);
+            m.model.tl.apply(&m.model.topo, &m.model.mat, &u, terms, out);
         }
         let scale = forces[1].iter().map(|f| f[0].abs().max(f[1].abs())).fold(0.0, f64::max);
         assert!(scale > 0.0);
@@ -544,7 +501,8 @@ mod tests {
             m.set_humidity(&humidity, 1.0);
             // Intact; then with a crack line and scattered failures, which leave particles
             // detached (intact but without a gradient) next to failed ones.
-            let crack: Vec<usize> = (0..m.len()).filter(|&i| m.topo.pos[i][1].abs() < 0.3e-3 || i % 17 == 0).collect();
+            let crack: Vec<usize> =
+                (0..m.len()).filter(|&i| m.model.topo.pos[i][1].abs() < 0.3e-3 || i % 17 == 0).collect();
             for stage in 0..2 {
                 if stage == 1 {
                     m.fail(&crack);
@@ -553,9 +511,9 @@ mod tests {
                         assert!(m.detached().iter().any(|&d| d), "the failures leave detached particles");
                     }
                 }
-                for (shrinkage, elastic) in [(true, true), (false, true), (false, false)] {
-                    let d = operator_difference(&mut m, shrinkage, elastic);
-                    println!("dx {dx} h/dx {h_over_dx} stage {stage} shrinkage {shrinkage} elastic {elastic}: {d:.2e}");
+                for terms in [Terms::WithShrinkage, Terms::Stiffness, Terms::HourglassOnly] {
+                    let d = operator_difference(&mut m, terms);
+                    println!("dx {dx} h/dx {h_over_dx} stage {stage} {terms:?}: {d:.2e}");
                     // The same numbers summed in another order (and masked): rounding only.
                     assert!(d < 1e-12, "relative difference {d:.2e}");
                 }
@@ -568,15 +526,15 @@ mod tests {
     #[test]
     fn local_rebuild_matches_a_full_rebuild() {
         let mut m = disk(0.5e-3, 1.3);
-        let first: Vec<usize> = (0..m.len()).filter(|&i| m.topo.pos[i][1].abs() < 0.3e-3).collect();
+        let first: Vec<usize> = (0..m.len()).filter(|&i| m.model.topo.pos[i][1].abs() < 0.3e-3).collect();
         let second: Vec<usize> = (0..m.len()).filter(|&i| i % 23 == 0).collect();
         m.fail(&first);
         m.fail(&second);
-        let (diag, l, c) = (m.tl.diag.clone(), m.tl.l.clone(), m.tl.c_hg.clone());
-        m.tl.rebuild(&m.topo, &m.intact, None);
-        assert_eq!(diag, m.tl.diag);
-        assert_eq!(l, m.tl.l);
-        assert_eq!(c, m.tl.c_hg);
+        let (diag, l, c) = (m.model.tl.diag.clone(), m.model.tl.l.clone(), m.model.tl.c_hg.clone());
+        m.model.tl.rebuild(&m.model.topo, &m.model.intact, None);
+        assert_eq!(diag, m.model.tl.diag);
+        assert_eq!(l, m.model.tl.l);
+        assert_eq!(c, m.model.tl.c_hg);
     }
 
     #[test]
@@ -594,7 +552,8 @@ mod tests {
     #[test]
     fn both_forms_solve_to_the_same_displacement() {
         let mut m = disk(1e-3, 1.3);
-        let humidity: Vec<f64> = m.topo.pos.iter().map(|p| 1.0 - 0.5 * (p[0].hypot(p[1]) / 0.01).powi(4)).collect();
+        let humidity: Vec<f64> =
+            m.model.topo.pos.iter().map(|p| 1.0 - 0.5 * (p[0].hypot(p[1]) / 0.01).powi(4)).collect();
         m.set_humidity(&humidity, 1.0);
         let mut solutions = Vec::new();
         for on in [false, true] {

@@ -1,4 +1,4 @@
-//! The total-Lagrangian SPH operator (SPEC §6): corrected kernel gradients, the elastic energy
+//! The total-Lagrangian SPH operator (docs/model.md §6): corrected kernel gradients, the elastic energy
 //! Π = Σ V_i ψ(ε_i) and an hourglass penalty, applied matrix-free.
 //!
 //! With H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij (L_i the inverse moment matrix, so H is exact
@@ -21,12 +21,18 @@
 use rayon::prelude::*;
 
 use super::lattice::{self, LatticeStencil};
-use super::{Materials, Topology};
+use super::{Materials, Terms, Topology};
 use crate::solver::linalg::CHUNK;
 
 /// Smallest eigenvalue of the (symmetrised) moment matrix Σ V_j ∇_i W_ij ⊗ x_ij below which a
 /// particle counts as detached: it is ≈ I on a full stencil and ≈ 0.5 I at a straight surface.
 const MIN_MOMENT: f64 = 0.15;
+
+/// A particle with fewer active pairs than this has no gradient (it counts as detached).
+const MIN_ACTIVE_PAIRS: usize = 3;
+
+/// |det M| below which the moment matrix counts as singular.
+const SINGULAR_MOMENT: f64 = 1e-12;
 
 /// Stiffness left to an inactive particle's own displacement, as a fraction of E·V/dx²: enough
 /// to keep the system definite, far too small to carry load.
@@ -83,6 +89,29 @@ struct Grid {
     /// as the materials' per-particle structs).
     lambda: Vec<f64>,
     mu: Vec<f64>,
+}
+
+/// What the rebuild computes for one touched particle.
+struct ParticleOperator {
+    i: usize,
+    /// L_i = M_i⁻¹, [xx, xy, yx, yy].
+    l: [f64; 4],
+    /// The hourglass factor c_i.
+    c: f64,
+    /// Σ_j V_j ∇_i W_ij over active pairs.
+    gsum: [f64; 2],
+    /// Σ_j (W_ij / r_ij²) x_ij ⊗ x_ij, [xx, xy, yy].
+    wxx: [f64; 3],
+    /// Σ_j (W_ij / r_ij²) x_ij.
+    wx: [f64; 2],
+    /// Has a gradient and carries stress.
+    active: bool,
+}
+
+impl ParticleOperator {
+    fn inactive(i: usize) -> Self {
+        ParticleOperator { i, l: [0.0; 4], c: 0.0, gsum: [0.0; 2], wxx: [0.0; 3], wx: [0.0; 2], active: false }
+    }
 }
 
 /// The sums of pass 1 over a particle's pairs: A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij and
@@ -177,10 +206,8 @@ impl TotalLagrangian {
             },
         );
         drop((pg_rows, pw_rows));
-        // Per-particle correction matrices and hourglass factors.
-        // Per touched particle: (index, L, hourglass factor, Σ V∇W, Σ w x⊗x, Σ w x, active).
-        type Row = (usize, [f64; 4], f64, [f64; 2], [f64; 3], [f64; 2], bool);
-        let rows: Vec<Row> = (0..n)
+        // Per-particle correction matrices and hourglass factors of the touched particles.
+        let rows: Vec<ParticleOperator> = (0..n)
             .into_par_iter()
             .with_min_len(256)
             .filter(|&i| touched[i])
@@ -215,18 +242,18 @@ impl TotalLagrangian {
                 let det = m[0] * m[3] - m[1] * m[2];
                 let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
                 let lambda_min = 0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt();
-                if !intact[i] || count < 3 || lambda_min < MIN_MOMENT || det.abs() < 1e-12 {
-                    return (i, [0.0; 4], 0.0, [0.0; 2], [0.0; 3], [0.0; 2], false);
+                if !intact[i] || count < MIN_ACTIVE_PAIRS || lambda_min < MIN_MOMENT || det.abs() < SINGULAR_MOMENT {
+                    return ParticleOperator::inactive(i);
                 }
                 let l = [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det];
                 let gsum = gs;
                 // w_ij = γ V E_i (V W_ij / Σ_j V W_ij) / r_ij²: per particle, the penalty has the
                 // scale of the elastic energy density E (δ/r)² whatever the neighbour count.
                 let c = self.hourglass * topo.volume * topo.youngs[i] * topo.volume / wsum;
-                (i, l, c, gsum, wxx, wx, true)
+                ParticleOperator { i, l, c, gsum, wxx, wx, active: true }
             })
             .collect();
-        for (i, l, c, gsum, wxx, wx, active) in rows {
+        for ParticleOperator { i, l, c, gsum, wxx, wx, active } in rows {
             set(&mut self.l, i, l);
             self.c_hg[i] = c;
             set(&mut self.gsum, i, gsum);
@@ -288,18 +315,9 @@ impl TotalLagrangian {
             .collect()
     }
 
-    /// out = ∂Π/∂u at u. With `shrinkage`, the σ_s term is included (then −out at u = 0 is the
-    /// shrinkage load f_s); with `elastic` false, only the hourglass term (the dynamic
-    /// relaxation adds it to the seed's forces).
-    pub(super) fn apply(
-        &self,
-        topo: &Topology,
-        mat: &Materials,
-        u: &[[f64; 2]],
-        shrinkage: bool,
-        elastic: bool,
-        out: &mut [[f64; 2]],
-    ) {
+    /// out = the `terms` of ∂Π/∂u at u (see [`Terms`]).
+    pub(super) fn apply(&self, topo: &Topology, mat: &Materials, u: &[[f64; 2]], terms: Terms, out: &mut [[f64; 2]]) {
+        let (shrinkage, elastic) = (terms.shrinkage(), terms.elastic());
         match self.lattice.as_ref().filter(|_| self.use_lattice) {
             Some(grid) => self.apply_lattice(grid, topo, mat, u, shrinkage, elastic, out),
             None => self.apply_pairs(topo, mat, u, shrinkage, elastic, out),
@@ -648,7 +666,7 @@ fn stress_terms_row(
         let hxy = a0[k] * l2[k] + a1[k] * l3[k];
         let hyx = a2[k] * l0[k] + a3[k] * l1[k];
         let hyy = a2[k] * l2[k] + a3[k] * l3[k];
-        // Plane-strain stress (SPEC §5), as `stress`.
+        // Plane-strain stress (docs/model.md §5), as `stress`.
         let tr = hxx + hyy;
         let s = with_shrinkage * ss[k];
         let sxx = lam[k] * tr + 2.0 * mu[k] * hxx + s;
@@ -667,7 +685,7 @@ fn stress_terms_row(
     }
 }
 
-/// Plane-strain stress of particle i from its displacement gradient H (SPEC §5):
+/// Plane-strain stress of particle i from its displacement gradient H (docs/model.md §5):
 /// σ = λ tr ε I + 2μ ε (+ σ_s I).
 #[inline]
 fn stress(mat: &Materials, i: usize, h: [f64; 4], shrinkage: bool) -> [f64; 3] {

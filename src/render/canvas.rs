@@ -1,6 +1,7 @@
 //! A small RGB raster with the drawing the pictures need: rectangles, lines and text (the
 //! public-domain 8×8 font of `font8x8`). Used by the `--png` picture and the study's plot.
 
+/// An RGB picture being drawn.
 pub struct Canvas {
     pub w: usize,
     pub h: usize,

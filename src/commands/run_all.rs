@@ -11,16 +11,18 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use toml::Value;
 
-use crate::app::{self, Outputs};
-use crate::preset::{self, Preset};
-use crate::recording::SinkSpec;
-use crate::run::{RunOutcome, RunStatus};
+use super::execute::{self, Outputs};
+use crate::config::{self, Preset};
+use crate::outputs::atomic::write_atomically;
+use crate::outputs::recording::SinkSpec;
+use crate::outputs::{RunOutcome, RunStatus};
 
 /// The 16 schemes, in table order.
 pub fn schemes() -> Vec<String> {
     ["A", "B", "C", "D"].iter().flat_map(|s| (1..=4).map(move |i| format!("{s}{i}"))).collect()
 }
 
+/// What `run-all` runs and where its outputs go.
 #[derive(Clone, Debug)]
 pub struct BatchRequest {
     pub presets_dir: PathBuf,
@@ -49,7 +51,7 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
     let presets: Vec<Preset> = names
         .iter()
         .map(|n| {
-            let path = preset::locate(n, &request.presets_dir)?;
+            let path = config::locate(n, &request.presets_dir)?;
             Ok(Preset::load(&path, &request.overrides)?)
         })
         .collect::<Result<_>>()?;
@@ -102,7 +104,7 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
         }
     }
     let md = markdown(&presets, &results, started.elapsed().as_secs_f64(), jobs, threads);
-    crate::export::write_atomically(&table, md.as_bytes())?;
+    write_atomically(&table, md.as_bytes())?;
     if !request.quiet {
         eprintln!(
             "run-all: {} runs in {:.0} s ({jobs} at a time on {threads} shared thread{}); table in {}",
@@ -126,7 +128,7 @@ fn run_one(request: &BatchRequest, preset: &Preset, stop: &dyn Fn() -> bool) -> 
         quiet: true,
         ..Default::default()
     };
-    app::execute(preset, &outputs, stop).with_context(|| format!("scheme {}", preset.name))
+    execute::execute(preset, &outputs, stop).with_context(|| format!("scheme {}", preset.name))
 }
 
 fn progress_line(n: usize, of: usize, name: &str, outcome: &RunOutcome) -> String {
@@ -157,7 +159,7 @@ fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64, j
     );
     md.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (name, o) in results {
-        let description = presets.iter().find(|p| &p.name == name).map(|p| p.description.as_str()).unwrap_or("");
+        let description = presets.iter().find(|p| &p.name == name).map(|p| p.description()).unwrap_or("");
         let m = &o.final_metrics;
         let _ = writeln!(
             md,

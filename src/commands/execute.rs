@@ -6,13 +6,15 @@ use std::path::PathBuf;
 use anyhow::Result;
 use toml::Value;
 
-use crate::export::ExportObserver;
-use crate::picture::PictureObserver;
-use crate::preset::Preset;
-use crate::progress::ProgressObserver;
-use crate::recording::{RerunObserver, SinkSpec};
-use crate::run::{self, Observer, RunOutcome, RunStatus};
-use crate::summary::SummaryObserver;
+use super::run;
+use crate::config::Preset;
+use crate::outputs::export::ExportObserver;
+use crate::outputs::picture::PictureObserver;
+use crate::outputs::progress::ProgressObserver;
+use crate::outputs::recording::{RerunObserver, SinkSpec};
+use crate::outputs::summary::SummaryObserver;
+use crate::outputs::{Observer, RunOutcome};
+use crate::solver::units::SECONDS_PER_DAY;
 
 /// What to produce from one run.
 #[derive(Clone, Debug, Default)]
@@ -71,16 +73,13 @@ pub fn report(preset: &Preset, outcome: &RunOutcome, outputs: &Outputs) {
     let t = &outcome.timing;
     let c = &outcome.counts;
     let m = &outcome.final_metrics;
-    let status = match outcome.status {
-        RunStatus::Completed => "completed",
-        RunStatus::Interrupted => "interrupted",
-    };
+    let status = outcome.status.word();
     eprintln!(
         "{}: {status} after {} steps, {:.2} of {:.2} days; mean humidity {:.4}",
         preset.name,
         outcome.steps,
-        outcome.sim_time_s / 86_400.0,
-        preset.f64("drying.t_end_days"),
+        outcome.sim_time_s / SECONDS_PER_DAY,
+        preset.scene.drying.t_end_days,
         m.mean_humidity
     );
     eprintln!(

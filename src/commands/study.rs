@@ -1,6 +1,6 @@
 //! `workbench study`: what accuracy costs in time (issue 5).
 //!
-//! Part 1 sweeps the numerical settings against the exact solutions of SPEC §10 — humidity in a
+//! Part 1 sweeps the numerical settings against the exact solutions of docs/model.md §10 — humidity in a
 //! homogeneous disk (§10.1) and the stresses of radial drying (§10.3) — and records, for each
 //! setting, its error and its wall time; the Pareto front (no other setting both faster and more
 //! accurate) is marked. Part 2 runs one preset (D1) at several resolutions and seeds and sets
@@ -13,11 +13,13 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use crate::canvas::Canvas;
-use crate::export::write_atomically;
-use crate::preset::{parse_set, Preset};
-use crate::solver::exact::{DiskDrying, RadialStress};
+use crate::config::{parse_set, Preset};
+use crate::outputs::atomic::write_atomically;
+use crate::outputs::picture::write_png;
+use crate::render::plot::{self, Marker};
 use crate::solver::mechanics::{Mechanics, SolveReport};
+use crate::solver::verification::exact::DiskDrying;
+use crate::solver::verification::{humidity_l2_error, radial_drying_errors};
 use crate::solver::Simulation;
 
 /// What the study runs and where it writes.
@@ -38,9 +40,9 @@ pub struct StudyOptions {
 /// Which exact solution a point is measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Problem {
-    /// SPEC §10.1: humidity of a homogeneous disk.
+    /// docs/model.md §10.1: humidity of a homogeneous disk.
     Humidity,
-    /// SPEC §10.3: stresses of a homogeneous disk under a radial drying profile.
+    /// docs/model.md §10.3: stresses of a homogeneous disk under a radial drying profile.
     Stress,
 }
 
@@ -78,7 +80,7 @@ pub struct Point {
     pub pareto: bool,
 }
 
-/// The Fourier numbers D·t/R² at which humidity is checked (SPEC §10.1).
+/// The Fourier numbers D·t/R² at which humidity is checked (docs/model.md §10.1).
 pub const TAUS: [f64; 3] = [0.01, 0.05, 0.2];
 /// The Fourier number of the drying profile the stress problem uses.
 pub const STRESS_TAU: f64 = 0.02;
@@ -89,19 +91,6 @@ fn base_preset(presets_dir: &Path, sets: &[String]) -> Result<Preset> {
         overrides.push(parse_set(s)?);
     }
     Ok(Preset::load(&presets_dir.join("baseline.toml"), &overrides)?)
-}
-
-/// Relative L2 error of (h − h_b) against the exact solution at τ.
-pub fn humidity_l2_error(sim: &Simulation, exact: &DiskDrying, tau: f64) -> f64 {
-    let p = sim.particles();
-    let hb = sim.config().h_boundary;
-    let (mut num, mut den) = (0.0, 0.0);
-    for (i, h) in sim.humidity().iter().enumerate() {
-        let e = exact.humidity(p.radius_of(i) / p.radius, tau) - hb;
-        num += (h - hb - e).powi(2);
-        den += e * e;
-    }
-    (num / den).sqrt()
 }
 
 /// Runs one humidity setting to the last τ and measures it.
@@ -133,81 +122,6 @@ fn humidity_point(presets_dir: &Path, varied: &'static str, sets: Vec<String>) -
         converged: sim.warnings().is_empty(),
         pareto: false,
     })
-}
-
-/// Errors of the radial-drying stresses (SPEC §10.3), relative to the exact σ_θ(R).
-///
-/// The lattice disk's surface is a staircase: ring averages (one ring per particle row) are
-/// compared with the exact σ_r(r), σ_θ(r); pointwise errors beyond the two outer rows as an
-/// RMS, and deeper than 2 mm as a maximum.
-#[derive(Clone, Copy, Debug)]
-pub struct StressErrors {
-    /// Largest ring-average error of σ_θ and σ_r beyond the two outermost rows.
-    pub profile: f64,
-    /// Ring-average hoop stress of the outermost row, relative to the exact value there (signed).
-    pub surface_hoop: f64,
-    /// Mean stress inside r < R/5 against the exact centre value (σ_r = σ_θ there).
-    pub centre: f64,
-    /// Largest pointwise error deeper than 2 mm.
-    pub pointwise_deep: f64,
-    /// RMS pointwise error beyond the two outermost rows.
-    pub rms: f64,
-}
-
-/// Measures the stresses of `mechanics` (solved for the humidity `exact_h` at τ on the
-/// homogeneous disk of `sim`) against the exact solution.
-pub fn radial_drying_errors(sim: &Simulation, mechanics: &Mechanics, exact_h: &DiskDrying, tau: f64) -> StressErrors {
-    let c = sim.config();
-    let p = sim.particles();
-    let r_disk = p.radius;
-    let mat = c.materials.mortar;
-    let (alpha, h0) = (c.alpha, c.h0);
-    let exact = RadialStress::new(r_disk, mat.youngs_modulus_pa, mat.poisson_ratio, |r| {
-        -alpha * (h0 - exact_h.humidity(r / r_disk, tau))
-    });
-    let scale = exact.stress(r_disk).1;
-    let rows = (r_disk / p.dx).ceil() as usize + 1;
-    // Per row: Σ σ_r, Σ σ_θ, Σ exact σ_r, Σ exact σ_θ, count.
-    let mut ring = vec![[0.0f64; 5]; rows];
-    let (mut deep, mut sq, mut count) = (0.0f64, 0.0, 0.0);
-    let (mut centre_sum, mut centre_exact, mut centre_n) = (0.0, 0.0, 0.0);
-    for i in 0..p.n_real {
-        let r = p.radius_of(i);
-        let s = mechanics.stress()[i];
-        let (cos, sin) = if r > 0.0 { (p.x[i] / r, p.y[i] / r) } else { (1.0, 0.0) };
-        let sr = s[0] * cos * cos + s[1] * sin * sin + 2.0 * s[2] * sin * cos;
-        let st = s[0] * sin * sin + s[1] * cos * cos - 2.0 * s[2] * sin * cos;
-        let (er, et) = exact.stress(r);
-        let row = ((r_disk - r) / p.dx).floor() as usize;
-        for (k, v) in [sr, st, er, et, 1.0].into_iter().enumerate() {
-            ring[row][k] += v;
-        }
-        let err = (st - et).abs().max((sr - er).abs()) / scale;
-        if r < r_disk - 2e-3 {
-            deep = deep.max(err);
-        }
-        if row >= 2 {
-            sq += ((st - et).powi(2) + (sr - er).powi(2)) / (scale * scale);
-            count += 2.0;
-        }
-        if r < r_disk / 5.0 {
-            centre_sum += 0.5 * (sr + st);
-            centre_exact += 0.5 * (er + et);
-            centre_n += 1.0;
-        }
-    }
-    let profile = ring[2..]
-        .iter()
-        .filter(|v| v[4] > 0.0)
-        .map(|v| ((v[1] - v[3]).abs().max((v[0] - v[2]).abs())) / v[4] / scale)
-        .fold(0.0, f64::max);
-    StressErrors {
-        profile,
-        surface_hoop: (ring[0][1] - ring[0][3]) / ring[0][3],
-        centre: ((centre_sum - centre_exact) / centre_n / scale).abs(),
-        pointwise_deep: deep,
-        rms: (sq / count).sqrt(),
-    }
 }
 
 /// The mechanics of the homogeneous disk of a scene built from `sets` (on the study's base),
@@ -438,8 +352,8 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
     write_atomically(&outputs[0], points_csv(&result.points).as_bytes())?;
     write_atomically(&outputs[1], cracks_csv(&result.cracks).as_bytes())?;
     write_atomically(&outputs[2], markdown(&result, options.quick).as_bytes())?;
-    let (w, h, rgb) = plot(&result.points);
-    crate::picture::write_png(&outputs[3], &rgb, w, h)?;
+    let (w, h, rgb) = error_plot(&result.points);
+    write_png(&outputs[3], &rgb, w, h)?;
     say(&format!("study: {:.0} s; wrote {}", result.wall_s, options.out_dir.display()));
     Ok(result)
 }
@@ -553,7 +467,7 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
     );
     let _ = writeln!(
         md,
-        "Errors against the exact solutions of SPEC §10; wall time on this machine for the whole \
+        "Errors against the exact solutions of docs/model.md §10; wall time on this machine for the whole \
          point (setup and solve). ★ marks the Pareto front (no other setting of the same problem is \
          both faster and more accurate); ✗ marks a setting whose solves did not all converge.\n"
     );
@@ -561,7 +475,7 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
         let rows: Vec<&Point> = result.points.iter().filter(|p| p.problem == problem).collect();
         match problem {
             Problem::Humidity => {
-                let _ = writeln!(md, "## Humidity in a homogeneous disk (SPEC §10.1), τ = 0.01, 0.05, 0.2\n");
+                let _ = writeln!(md, "## Humidity in a homogeneous disk (docs/model.md §10.1), τ = 0.01, 0.05, 0.2\n");
                 let _ = writeln!(
                     md,
                     "| | varied | settings | particles | L2 error (%) | mean error (%) | steps | wall (s) |"
@@ -569,7 +483,7 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
                 let _ = writeln!(md, "|---|---|---|---:|---:|---:|---:|---:|");
             }
             Problem::Stress => {
-                let _ = writeln!(md, "\n## Stresses under radial drying (SPEC §10.3), τ = {STRESS_TAU}\n");
+                let _ = writeln!(md, "\n## Stresses under radial drying (docs/model.md §10.3), τ = {STRESS_TAU}\n");
                 let _ = writeln!(
                     md,
                     "| | varied | settings | particles | RMS error (%) | outer-row hoop (%) | centre (%) | iterations | wall (s) |"
@@ -633,120 +547,23 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
     md
 }
 
-/// Error against wall time, log–log, one panel per problem; the Pareto front joined and ringed.
-pub fn plot(points: &[Point]) -> (usize, usize, Vec<u8>) {
-    const PW: usize = 520;
-    const PH: usize = 380;
-    const ML: usize = 70;
-    const MT: usize = 50;
-    const MB: usize = 60;
-    const GAP: usize = 40;
-    let (w, h) = (ML + PW + GAP + ML + PW + 30, MT + PH + MB + 60);
-    let mut c = Canvas::new(w, h);
-    let families = ["dx", "h/dx", "kernel", "operator", "boundary", "time step", "tolerance", "solver"];
-    let colours: [[u8; 3]; 8] = [
-        [31, 119, 180],
-        [255, 127, 14],
-        [44, 160, 44],
-        [214, 39, 40],
-        [148, 103, 189],
-        [140, 86, 75],
-        [227, 119, 194],
-        [23, 190, 207],
-    ];
-    let black = [20, 20, 20];
-    let grey = [215, 215, 215];
-    for (k, problem) in [Problem::Humidity, Problem::Stress].into_iter().enumerate() {
-        let left = ML + k * (PW + GAP + ML);
-        let pts: Vec<&Point> =
-            points.iter().filter(|p| p.problem == problem && p.wall_s > 0.0 && p.error_pct > 0.0).collect();
-        if pts.is_empty() {
-            continue;
-        }
-        let lg = |v: f64| v.log10();
-        let (mut t0, mut t1, mut e0, mut e1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-        for p in &pts {
-            t0 = t0.min(lg(p.wall_s));
-            t1 = t1.max(lg(p.wall_s));
-            e0 = e0.min(lg(p.error_pct));
-            e1 = e1.max(lg(p.error_pct));
-        }
-        let (t0, t1, e0, e1) =
-            (t0.floor(), t1.ceil().max(t0.floor() + 1.0), e0.floor(), e1.ceil().max(e0.floor() + 1.0));
-        let to_px = |t: f64, e: f64| -> (i64, i64) {
-            let x = left as f64 + (lg(t) - t0) / (t1 - t0) * PW as f64;
-            let y = MT as f64 + (1.0 - (lg(e) - e0) / (e1 - e0)) * PH as f64;
-            (x.round() as i64, y.round() as i64)
-        };
-        // Decade grid and labels.
-        let mut d = t0;
-        while d <= t1 + 1e-9 {
-            let x = left as f64 + (d - t0) / (t1 - t0) * PW as f64;
-            c.rect(x as i64, MT as i64, 1, PH as i64, grey);
-            c.text(x as i64 - 12, (MT + PH + 8) as i64, 1, &decade_label(d), black);
-            d += 1.0;
-        }
-        let mut d = e0;
-        while d <= e1 + 1e-9 {
-            let y = MT as f64 + (1.0 - (d - e0) / (e1 - e0)) * PH as f64;
-            c.rect(left as i64, y as i64, PW as i64, 1, grey);
-            c.text(left as i64 - 52, y as i64 - 4, 1, &decade_label(d), black);
-            d += 1.0;
-        }
-        // Frame.
-        c.rect(left as i64, MT as i64, PW as i64, 1, black);
-        c.rect(left as i64, (MT + PH) as i64, PW as i64, 1, black);
-        c.rect(left as i64, MT as i64, 1, PH as i64, black);
-        c.rect((left + PW) as i64, MT as i64, 1, PH as i64 + 1, black);
-        let title = match problem {
-            Problem::Humidity => "humidity: L2 error (%)",
-            Problem::Stress => "stress: RMS error (%)",
-        };
-        c.text(left as i64, 16, 2, title, black);
-        c.text((left + PW / 2 - 44) as i64, (MT + PH + 24) as i64, 1, "wall time (s)", black);
-        // Pareto front.
-        let mut front: Vec<&&Point> = pts.iter().filter(|p| p.pareto).collect();
-        front.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
-        for pair in front.windows(2) {
-            c.line(to_px(pair[0].wall_s, pair[0].error_pct), to_px(pair[1].wall_s, pair[1].error_pct), black);
-        }
-        for p in &pts {
-            let fam = families.iter().position(|f| *f == p.varied).unwrap_or(0);
-            let (x, y) = to_px(p.wall_s, p.error_pct);
-            c.rect(x - 4, y - 4, 9, 9, colours[fam]);
-            if p.pareto {
-                ring(&mut c, x, y, 8, black);
-            }
-        }
-    }
-    // Legend.
-    let mut x = ML as i64;
-    let y = (MT + PH + MB) as i64;
-    for (fam, col) in families.iter().zip(colours) {
-        c.rect(x, y, 10, 10, col);
-        c.text(x + 14, y + 1, 1, fam, black);
-        x += 14 + 8 * fam.len() as i64 + 20;
-    }
-    ring(&mut c, x + 5, y + 5, 8, black);
-    c.text(x + 18, y + 1, 1, "Pareto front", black);
-    (w, h, c.px)
-}
+/// The families of settings the plot colours, in legend order.
+const FAMILIES: [&str; 8] = ["dx", "h/dx", "kernel", "operator", "boundary", "time step", "tolerance", "solver"];
 
-fn ring(c: &mut Canvas, x: i64, y: i64, r: i64, col: [u8; 3]) {
-    for k in 0..64 {
-        let a = k as f64 / 64.0 * std::f64::consts::TAU;
-        let b = (k + 1) as f64 / 64.0 * std::f64::consts::TAU;
-        let p = |t: f64| (x + (r as f64 * t.cos()).round() as i64, y + (r as f64 * t.sin()).round() as i64);
-        c.line(p(a), p(b), col);
-    }
-}
-
-fn decade_label(d: f64) -> String {
-    let v = 10f64.powf(d);
-    if (0.001..10_000.0).contains(&v) {
-        let s = format!("{v}");
-        s
-    } else {
-        format!("1e{d:.0}")
-    }
+/// Error against wall time, one panel per problem, the Pareto front joined and ringed.
+pub fn error_plot(points: &[Point]) -> (usize, usize, Vec<u8>) {
+    let markers: Vec<Marker> = points
+        .iter()
+        .map(|p| Marker {
+            panel: match p.problem {
+                Problem::Humidity => 0,
+                Problem::Stress => 1,
+            },
+            wall_s: p.wall_s,
+            error_pct: p.error_pct,
+            family: FAMILIES.iter().position(|f| *f == p.varied).unwrap_or(0),
+            pareto: p.pareto,
+        })
+        .collect();
+    plot::error_against_time(["humidity: L2 error (%)", "stress: RMS error (%)"], &FAMILIES, &markers)
 }

@@ -5,13 +5,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use crate::canvas::Canvas;
-use crate::colormap;
-use crate::preset::Preset;
-use crate::run::{Observer, RunOutcome};
-use crate::solver::{Simulation, StepMetrics};
+use super::atomic::write_with;
+use super::{Observer, RunOutcome};
+use crate::config::Preset;
+use crate::render::canvas::Canvas;
+use crate::render::colormap;
+use crate::solver::units::SECONDS_PER_DAY;
+use crate::solver::Simulation;
 
 /// Side of each square panel (px).
 pub const PANEL: usize = 480;
@@ -141,18 +143,17 @@ impl PictureObserver {
     }
 }
 
-/// Encodes an RGB buffer as PNG at `path` (through a temporary file).
+/// Encodes an RGB buffer as PNG at `path` (through its partial file).
 pub fn write_png(path: &std::path::Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
-    let tmp = crate::recording::partial_path(path);
-    {
-        let file = std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
+    write_with(path, |file| {
         let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width as u32, height as u32);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
         let mut writer = encoder.write_header()?;
         writer.write_image_data(rgb)?;
-    }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+        writer.finish()?;
+        Ok(())
+    })
 }
 
 impl Observer for PictureObserver {
@@ -161,12 +162,8 @@ impl Observer for PictureObserver {
         Ok(())
     }
 
-    fn record(&mut self, _sim: &Simulation, _metrics: &StepMetrics) -> Result<()> {
-        Ok(())
-    }
-
     fn finish(&mut self, sim: &Simulation, _outcome: &RunOutcome) -> Result<()> {
-        let title = format!("{}  day {:.1}", self.title, sim.time_s() / 86_400.0);
+        let title = format!("{}  day {:.1}", self.title, sim.time_s() / SECONDS_PER_DAY);
         let rgb = render(sim, &title);
         write_png(&self.path, &rgb, WIDTH, HEIGHT)
     }

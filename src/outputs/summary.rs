@@ -1,4 +1,4 @@
-//! The run summary `--summary FILE.json` (SPEC §15).
+//! The run summary `--summary FILE.json` (docs/model.md §15).
 
 use std::path::PathBuf;
 
@@ -6,12 +6,13 @@ use anyhow::Result;
 use serde::Serialize;
 use serde_json::{json, Map, Value};
 
-use crate::preset::Preset;
-use crate::run::{Observer, RunOutcome, RunStatus};
+use super::atomic::write_atomically;
+use super::{Observer, RunOutcome};
+use crate::config::Preset;
 use crate::solver::meso::Phase;
 use crate::solver::{Simulation, StepMetrics};
 
-/// One recorded step (SPEC §15 `steps`); metrics of effects the scene does not compute are left out.
+/// One recorded step (docs/model.md §15 `steps`); metrics of effects the scene does not compute are left out.
 #[derive(Clone, Debug, Serialize)]
 pub struct SummaryStep {
     pub step: u64,
@@ -70,7 +71,7 @@ impl SummaryObserver {
 /// The TOML values of a preset as JSON.
 fn parameters_json(preset: &Preset) -> Value {
     let mut map = Map::new();
-    for (k, v) in &preset.values {
+    for (k, v) in &preset.values() {
         map.insert(k.clone(), serde_json::to_value(v).unwrap_or(Value::Null));
     }
     Value::Object(map)
@@ -82,8 +83,8 @@ impl Observer for SummaryObserver {
         let n = sim.particles().n_real;
         let meso = sim.meso();
         self.head.insert("preset".into(), json!(preset.name));
-        self.head.insert("description".into(), json!(preset.description));
-        self.head.insert("effects".into(), json!(sim.config().effects.names()));
+        self.head.insert("description".into(), json!(preset.description()));
+        self.head.insert("effects".into(), json!(sim.config().effects.list()));
         self.head.insert("parameters".into(), parameters_json(preset));
         self.head.insert(
             "particles".into(),
@@ -116,13 +117,7 @@ impl Observer for SummaryObserver {
         let t = &outcome.timing;
         let c = &outcome.counts;
         let mut doc = self.head.clone();
-        doc.insert(
-            "status".into(),
-            json!(match outcome.status {
-                RunStatus::Completed => "completed",
-                RunStatus::Interrupted => "interrupted",
-            }),
-        );
+        doc.insert("status".into(), json!(outcome.status.word()));
         doc.insert("steps".into(), serde_json::to_value(&self.steps)?);
         doc.insert(
             "timing".into(),
@@ -150,6 +145,6 @@ impl Observer for SummaryObserver {
         );
         doc.insert("warnings".into(), json!(outcome.warnings));
         let text = serde_json::to_string_pretty(&Value::Object(doc))?;
-        crate::export::write_atomically(&self.path, text.as_bytes())
+        write_atomically(&self.path, text.as_bytes())
     }
 }

@@ -2,14 +2,14 @@
 //! (`.vtp`, float arrays base64-encoded) with a `.pvd` time series for ParaView.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use base64::Engine as _;
 
-use crate::preset::Preset;
-use crate::run::{Observer, RunOutcome};
+use super::atomic::write_atomically;
+use super::{Observer, RunOutcome};
+use crate::solver::units::{MM_PER_M, MPA_PER_PA, SECONDS_PER_DAY};
 use crate::solver::{Simulation, StepMetrics};
 
 /// One particle field as exported: a name and a value per real particle.
@@ -31,11 +31,11 @@ fn fields(sim: &Simulation) -> Vec<Field> {
     if let Some(m) = sim.mechanics() {
         let s = m.stress();
         for (k, name) in ["stress_xx_mpa", "stress_yy_mpa", "stress_xy_mpa"].into_iter().enumerate() {
-            out.push(Field { name, values: s.iter().map(|v| v[k] * 1e-6).collect() });
+            out.push(Field { name, values: s.iter().map(|v| v[k] * MPA_PER_PA).collect() });
         }
         out.push(Field {
             name: "max_principal_mpa",
-            values: m.max_principal_stress().iter().map(|v| v * 1e-6).collect(),
+            values: m.max_principal_stress().iter().map(|v| v * MPA_PER_PA).collect(),
         });
     }
     out
@@ -71,16 +71,6 @@ impl ExportObserver {
     }
 }
 
-/// Writes through a temporary file beside the target and a rename, so a reader never sees
-/// half a file. Shared by every output that is not a recording.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = crate::recording::partial_path(path);
-    let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
-    f.write_all(bytes)?;
-    f.sync_data().ok();
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
-}
-
 /// CSV text of one state: x and y in mm, then the fields.
 pub fn csv(sim: &Simulation) -> String {
     let p = sim.particles();
@@ -92,7 +82,7 @@ pub fn csv(sim: &Simulation) -> String {
     }
     out.push('\n');
     for i in 0..p.n_real {
-        let _ = write!(out, "{},{}", p.x[i] * 1e3, p.y[i] * 1e3);
+        let _ = write!(out, "{},{}", p.x[i] * MM_PER_M, p.y[i] * MM_PER_M);
         for field in &f {
             let _ = write!(out, ",{}", field.values[i]);
         }
@@ -112,7 +102,7 @@ pub fn vtp(sim: &Simulation, time_days: f64) -> String {
         base64::engine::general_purpose::STANDARD.encode(block)
     };
     let f32s = |v: &mut dyn Iterator<Item = f64>| v.flat_map(|x| (x as f32).to_le_bytes()).collect::<Vec<u8>>();
-    let points = f32s(&mut (0..n).flat_map(|i| [p.x[i] * 1e3, p.y[i] * 1e3, 0.0]));
+    let points = f32s(&mut (0..n).flat_map(|i| [p.x[i] * MM_PER_M, p.y[i] * MM_PER_M, 0.0]));
     let connectivity: Vec<u8> = (0..n as i32).flat_map(|i| i.to_le_bytes()).collect();
     let offsets: Vec<u8> = (1..=n as i32).flat_map(|i| i.to_le_bytes()).collect();
     let mut xml = String::new();
@@ -140,14 +130,10 @@ pub fn vtp(sim: &Simulation, time_days: f64) -> String {
 }
 
 impl Observer for ExportObserver {
-    fn start(&mut self, _preset: &Preset, _sim: &Simulation) -> Result<()> {
-        Ok(())
-    }
-
     fn record(&mut self, sim: &Simulation, metrics: &StepMetrics) -> Result<()> {
         let base = format!("{}_step{:06}", self.stem, metrics.step);
         write_atomically(&self.dir.join(format!("{base}.csv")), csv(sim).as_bytes())?;
-        let days = metrics.sim_time_s / 86_400.0;
+        let days = metrics.sim_time_s / SECONDS_PER_DAY;
         write_atomically(&self.dir.join(format!("{base}.vtp")), vtp(sim, days).as_bytes())?;
         self.series.push((days, format!("{base}.vtp")));
         // Rewritten every step, so an interrupted run still leaves a valid series.

@@ -20,9 +20,10 @@ use anyhow::{Context, Result};
 use notify::{RecursiveMode, Watcher};
 use toml::Value;
 
-use crate::app::{self, Outputs};
-use crate::preset::Preset;
-use crate::recording::{self, SinkSpec};
+use super::execute::{self, Outputs};
+use crate::config::Preset;
+use crate::outputs::recording::{self, SinkSpec};
+use crate::outputs::RunStatus;
 
 /// Quiet time after the last file event before an edit counts.
 pub const DEBOUNCE: Duration = Duration::from_millis(400);
@@ -171,10 +172,9 @@ pub fn watch(request: &WatchRequest, stop: Arc<AtomicBool>) -> Result<()> {
                 };
                 say(&format!("run {k} of {}", request.preset.display()));
                 let should_stop = || stop.load(Ordering::SeqCst) || edits.pending.load(Ordering::SeqCst);
-                match app::execute(&preset, &outputs, &should_stop) {
+                match execute::execute(&preset, &outputs, &should_stop) {
                     Ok(outcome) => {
-                        if edits.pending.load(Ordering::SeqCst) && outcome.status == crate::run::RunStatus::Interrupted
-                        {
+                        if edits.pending.load(Ordering::SeqCst) && outcome.status == RunStatus::Interrupted {
                             say(&format!("run {k} stopped: {} changed", request.preset.display()));
                         }
                     }

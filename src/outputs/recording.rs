@@ -1,21 +1,30 @@
-//! The Rerun recording of a run (SPEC §14): particles with their fields as real data columns,
-//! the static phase map and aggregate outlines, metric series, a parameter log and a default
-//! blueprint. Lengths in mm, y negated so the viewer's y-down 2D view shows +y up.
+//! The Rerun recording of a run (docs/model.md §14): particles with their fields as real data
+//! columns, the static phase map and aggregate outlines, metric series, a parameter log and a
+//! default layout ([`super::blueprint`]).
+//!
+//! Everything under `/sim` is in the solver's frame — x to the right, y up, lengths in mm —
+//! positions, stress components, crack segments and outlines alike, as in the CSV and VTK
+//! exports. The viewer's 2D view draws y downwards, so `/sim` carries a static transform that
+//! mirrors y for display only: what a reader gets from the file is the solver's frame.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
-use rerun::blueprint::{Blueprint, Horizontal, Spatial2DView, Tabs, TextLogView, TimeSeriesView, Vertical};
 use rerun::external::arrow::array::{ArrayRef, Float32Array, UInt8Array};
-use rerun::{AnyValues, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder, Scalars, TextLog};
+use rerun::{
+    AnyValues, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder, Scalars, TextLog, Transform3D,
+};
 
-use crate::colormap;
-use crate::preset::Preset;
-use crate::run::{LogLevel, Observer, RunOutcome, RunStatus};
-use crate::solver::{Simulation, StepMetrics};
+use super::atomic::partial_path;
+use super::blueprint::{self, Layout};
+use super::{LogLevel, Observer, RunOutcome};
+use crate::config::Preset;
+use crate::render::colormap;
+use crate::solver::units::{MM_PER_M, MPA_PER_PA, SECONDS_PER_DAY};
+use crate::solver::{Effect, Simulation, StepMetrics};
 
-/// Rerun application id (SPEC §14).
+/// Rerun application id (docs/model.md §14).
 pub const APPLICATION_ID: &str = "workbench";
 
 /// The standard address of a local viewer (what `rerun` listens on by default).
@@ -54,13 +63,6 @@ pub fn spawn_viewer() -> Result<String> {
     let info = rerun::spawn(&rerun::SpawnOptions { wait_for_bind: true, ..Default::default() })
         .map_err(|e| anyhow::anyhow!("--spawn: could not start the viewer: {e}"))?;
     Ok(format!("rerun+http://127.0.0.1:{}/proxy", info.port))
-}
-
-/// The temporary file a recording is written to until it is complete.
-pub fn partial_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(".partial");
-    path.with_file_name(name)
 }
 
 /// Whether something accepts TCP connections at the host and port of a viewer URL.
@@ -108,35 +110,6 @@ pub fn check_destination(path: &Path, force: bool) -> Result<()> {
     Ok(())
 }
 
-/// The default layout: humidity beside the damage-and-cracks view (with cracking) and the
-/// stress and phase maps, the metric plots and the log below.
-pub fn default_blueprint(with_stress: bool, with_cracks: bool) -> Blueprint {
-    let humidity = Spatial2DView::new("Humidity").with_origin("/").with_contents(["/sim/particles", "/sim/aggregates"]);
-    let phases = Spatial2DView::new("Phases").with_origin("/").with_contents(["/sim/phase_map", "/sim/aggregates"]);
-    let mut views: Vec<rerun::blueprint::ContainerLike> = vec![humidity.into()];
-    if with_cracks {
-        views.push(
-            Spatial2DView::new("Damage and cracks")
-                .with_origin("/")
-                .with_contents(["/sim/phase_map", "/sim/aggregates", "/sim/damage", "/sim/cracks"])
-                .into(),
-        );
-    }
-    if with_stress {
-        let stress = Spatial2DView::new("Max principal stress")
-            .with_origin("/")
-            .with_contents(["/sim/stress_map", "/sim/aggregates"]);
-        views.push(Tabs::new([stress.into(), phases.into()]).into());
-    } else {
-        views.push(phases.into());
-    }
-    let plots = Vertical::new([
-        TimeSeriesView::new("Metrics").with_origin("/stats").into(),
-        TextLogView::new("Log").with_origin("/log").into(),
-    ]);
-    Blueprint::new(Vertical::new([Horizontal::new(views).into(), plots.into()]).with_row_shares([0.65, 0.35]))
-}
-
 /// The streams of one recording: one to the file, one to the viewer, sharing a recording id.
 /// They are separate so that a viewer that never answers cannot hold up the file: the file
 /// stream is closed (footer written) on its own, and a stuck viewer stream is let go of in the
@@ -170,6 +143,12 @@ impl Streams {
     }
 }
 
+/// Segments of each aggregate outline.
+const OUTLINE_SEGMENTS: usize = 64;
+
+/// The smallest stress at the ends of the stress colour scale (a scene without strengths).
+const MIN_STRESS_SCALE_PA: f64 = 1e5;
+
 /// Writes the recording of one run.
 pub struct RerunObserver {
     spec: SinkSpec,
@@ -183,8 +162,6 @@ pub struct RerunObserver {
     stress_scale_mpa: f64,
     /// The viewer streamed to, if any.
     viewer_url: Option<String>,
-    /// Warnings about the sinks (a viewer that did not answer), for the caller to print.
-    pub sink_warnings: Vec<String>,
 }
 
 impl RerunObserver {
@@ -201,7 +178,6 @@ impl RerunObserver {
             radius_mm: 0.0,
             stress_scale_mpa: 1.0,
             viewer_url: None,
-            sink_warnings: Vec::new(),
         })
     }
 
@@ -221,12 +197,7 @@ impl Observer for RerunObserver {
         self.h0 = config.h0;
         let name = self.spec.name.clone().unwrap_or_else(|| preset.name.clone());
         let id = rerun::external::re_log_types::RecordingId::random();
-        let builder = || {
-            RecordingStreamBuilder::new(APPLICATION_ID)
-                .recording_id(id.clone())
-                .recording_name(name.clone())
-                .with_default_blueprint(default_blueprint(config.effects.shrinkage, config.effects.cracking))
-        };
+        let builder = || RecordingStreamBuilder::new(APPLICATION_ID).recording_id(id.clone());
         let file = match &self.spec.save {
             Some(path) => {
                 let partial = claim_partial(path)?;
@@ -253,18 +224,28 @@ impl Observer for RerunObserver {
         };
         self.viewer_url = url;
         let rec = Streams { file, viewer };
+        let p = sim.particles();
+        // The views show the disk and one spacing around it.
+        let layout = Layout {
+            with_stress: config.effects.contains(Effect::Shrinkage),
+            with_cracks: config.effects.contains(Effect::Cracking),
+            half_extent_mm: (p.radius + p.dx) * MM_PER_M,
+        };
         for r in rec.each() {
             // Wall-clock timestamps would make two runs of one preset differ byte for byte.
             r.set_log_time_enabled(false);
+            // The name the viewer lists the recording under (the preset, or the watch run).
+            r.send_recording_name(name.clone())?;
+            blueprint::send(r, layout)?;
         }
         // Log lines before the first step belong to step 0; without a time they would be
         // static, and each static line would replace the one before.
         rec.set_time(0, 0.0);
 
-        let p = sim.particles();
         let n = p.n_real;
-        let positions: Vec<[f32; 2]> = (0..n).map(|i| [(p.x[i] * 1e3) as f32, (-p.y[i] * 1e3) as f32]).collect();
-        let radius = (0.5 * p.dx * 1e3) as f32;
+        let positions: Vec<[f32; 2]> =
+            (0..n).map(|i| [(p.x[i] * MM_PER_M) as f32, (p.y[i] * MM_PER_M) as f32]).collect();
+        let radius = (0.5 * p.dx * MM_PER_M) as f32;
         let phases: Vec<u8> = sim.phases().iter().map(|&ph| ph as u8).collect();
         self.positions = positions.clone();
         self.radius_mm = radius;
@@ -274,8 +255,10 @@ impl Observer for RerunObserver {
             .into_iter()
             .flatten()
             .fold(0.0, f64::max)
-            .max(1e5)
-            * 1e-6;
+            .max(MIN_STRESS_SCALE_PA)
+            * MPA_PER_PA;
+        // Display only: mirror y so that the y-down 2D view shows the solver's +y up.
+        rec.log_static("/sim", &Transform3D::from_scale([1.0, -1.0, 1.0]))?;
         rec.log_static("/sim/particles", &Points2D::new(positions.clone()).with_radii([radius]))?;
         rec.log_static(
             "/sim/particles",
@@ -294,10 +277,10 @@ impl Observer for RerunObserver {
             .aggregates
             .iter()
             .map(|a| {
-                (0..=64)
+                (0..=OUTLINE_SEGMENTS)
                     .map(|k| {
-                        let t = k as f64 / 64.0 * std::f64::consts::TAU;
-                        [((a.x + a.radius * t.cos()) * 1e3) as f32, (-(a.y + a.radius * t.sin()) * 1e3) as f32]
+                        let t = k as f64 / OUTLINE_SEGMENTS as f64 * std::f64::consts::TAU;
+                        [((a.x + a.radius * t.cos()) * MM_PER_M) as f32, ((a.y + a.radius * t.sin()) * MM_PER_M) as f32]
                     })
                     .collect()
             })
@@ -331,14 +314,17 @@ impl Observer for RerunObserver {
             rec.log(
                 "/sim/particles",
                 &AnyValues::default()
-                    .with_component_from_data("stress_xx", f32_column(s.iter().map(|v| v[0] * 1e-6)))
-                    .with_component_from_data("stress_yy", f32_column(s.iter().map(|v| v[1] * 1e-6)))
-                    .with_component_from_data("stress_xy", f32_column(s.iter().map(|v| v[2] * 1e-6)))
-                    .with_component_from_data("max_principal_stress", f32_column(principal.iter().map(|v| v * 1e-6))),
+                    .with_component_from_data("stress_xx", f32_column(s.iter().map(|v| v[0] * MPA_PER_PA)))
+                    .with_component_from_data("stress_yy", f32_column(s.iter().map(|v| v[1] * MPA_PER_PA)))
+                    .with_component_from_data("stress_xy", f32_column(s.iter().map(|v| v[2] * MPA_PER_PA)))
+                    .with_component_from_data(
+                        "max_principal_stress",
+                        f32_column(principal.iter().map(|v| v * MPA_PER_PA)),
+                    ),
             )?;
             let scale = self.stress_scale_mpa;
             let colors = principal.iter().map(|&p| {
-                let c = colormap::stress_color(p * 1e-6, scale);
+                let c = colormap::stress_color(p * MPA_PER_PA, scale);
                 rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
             });
             rec.log(
@@ -397,23 +383,27 @@ impl Observer for RerunObserver {
                 LogLevel::Warn => rerun::TextLogLevel::WARN,
                 LogLevel::Error => rerun::TextLogLevel::ERROR,
             };
-            // A log line failing to queue must not stop the run; the file still closes cleanly.
-            rec.log("/log", &TextLog::new(text).with_level(level)).ok();
+            // One entry holding each line as an instance: the Log view shows every line as its
+            // own row (a long block such as the parameters stays readable at any cursor
+            // position), and a reader gets the whole block in one row. A line failing to queue
+            // must not stop the run; the file still closes cleanly.
+            let lines: Vec<&str> = text.lines().collect();
+            let entry = TextLog::update_fields()
+                .with_many_text(lines.iter().copied())
+                .with_many_level(std::iter::repeat_n(level, lines.len()));
+            rec.log("/log", &entry).ok();
         }
     }
 
     fn finish(&mut self, _sim: &Simulation, outcome: &RunOutcome) -> Result<()> {
         let Some(rec) = self.rec.take() else { return Ok(()) };
-        let status = match outcome.status {
-            RunStatus::Completed => "completed",
-            RunStatus::Interrupted => "interrupted",
-        };
+        let status = outcome.status.word();
         rec.log(
             "/log",
             &TextLog::new(format!(
                 "run {status}: {} steps, {:.3} days simulated, {:.2} s wall",
                 outcome.steps,
-                outcome.sim_time_s / 86_400.0,
+                outcome.sim_time_s / SECONDS_PER_DAY,
                 outcome.timing.total.as_secs_f64()
             ))
             .with_level(rerun::TextLogLevel::INFO),
@@ -431,7 +421,6 @@ impl Observer for RerunObserver {
                     let url = self.viewer_url.clone().unwrap_or_default();
                     let warning = format!("the viewer at {url} did not receive the whole recording ({e})");
                     eprintln!("warning: {warning}");
-                    self.sink_warnings.push(warning);
                     std::thread::spawn(move || drop(viewer));
                 }
             }

@@ -5,10 +5,12 @@ use std::io::IsTerminal;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::preset::Preset;
-use crate::run::{Observer, RunOutcome};
-use crate::solver::{Simulation, StepMetrics};
+use super::{Observer, RunOutcome};
+use crate::config::Preset;
+use crate::solver::units::SECONDS_PER_DAY;
+use crate::solver::Simulation;
 
+/// The progress bar of one run.
 pub struct ProgressObserver {
     bar: Option<ProgressBar>,
 }
@@ -24,7 +26,7 @@ impl ProgressObserver {
 impl Observer for ProgressObserver {
     fn start(&mut self, preset: &Preset, sim: &Simulation) -> Result<()> {
         if self.bar.is_some() {
-            let days = sim.config().t_end_s / 86_400.0;
+            let days = sim.config().t_end_s / SECONDS_PER_DAY;
             let bar = ProgressBar::new((days * 1000.0).round() as u64);
             bar.set_style(
                 ProgressStyle::with_template("{prefix} [{bar:30}] {msg} elapsed {elapsed_precise} eta {eta}")
@@ -39,14 +41,14 @@ impl Observer for ProgressObserver {
 
     fn step(&mut self, sim: &Simulation) {
         if let Some(bar) = &self.bar {
-            let days = sim.time_s() / 86_400.0;
+            let days = sim.time_s() / SECONDS_PER_DAY;
             bar.set_position((days * 1000.0).round() as u64);
-            bar.set_message(format!("day {days:.2}/{:.1} step {}", sim.config().t_end_s / 86_400.0, sim.step_count()));
+            bar.set_message(format!(
+                "day {days:.2}/{:.1} step {}",
+                sim.config().t_end_s / SECONDS_PER_DAY,
+                sim.step_count()
+            ));
         }
-    }
-
-    fn record(&mut self, _sim: &Simulation, _metrics: &StepMetrics) -> Result<()> {
-        Ok(())
     }
 
     fn finish(&mut self, _sim: &Simulation, _outcome: &RunOutcome) -> Result<()> {

@@ -1,4 +1,4 @@
-//! Exact reference solutions (SPEC §10) for validating the solver.
+//! Exact reference solutions (docs/model.md §10) for validating the solver.
 
 use std::f64::consts::PI;
 
@@ -22,7 +22,7 @@ pub fn bessel_j0_roots(n: usize) -> Vec<f64> {
 }
 
 /// Humidity in a homogeneous disk of radius R whose surface is held at h_b from t = 0
-/// (Crank, *The Mathematics of Diffusion*; SPEC §10.1), as a function of the Fourier number
+/// (Crank, *The Mathematics of Diffusion*; docs/model.md §10.1), as a function of the Fourier number
 /// τ = D t / R². Series terms are kept until exp(−β² τ) drops below 1e-17.
 #[derive(Clone, Debug)]
 pub struct DiskDrying {
@@ -104,7 +104,7 @@ mod tests {
 }
 
 /// In-plane stresses in a homogeneous disk of radius R with a radial eigenstrain ε*(r), plane
-/// strain, traction-free surface (Timoshenko & Goodier; SPEC §10.3), with E' = E/(1 − ν):
+/// strain, traction-free surface (Timoshenko & Goodier; docs/model.md §10.3), with E' = E/(1 − ν):
 /// σ_r = E' [ (1/R²) ∫₀ᴿ ε* r dr − (1/r²) ∫₀ʳ ε* r dr ],
 /// σ_θ = E' [ (1/R²) ∫₀ᴿ ε* r dr + (1/r²) ∫₀ʳ ε* r dr − ε* ].
 /// The integrals are tabulated once on a fine grid (Simpson's rule per cell).

@@ -1,74 +1,23 @@
-//! Runs a preset: builds the scene, steps it to the end, and feeds the observers (recording,
-//! summary, progress). Data flows one way: preset → scene → solver → observers.
+//! The run loop: builds the scene of a preset, steps it to the end, and feeds the observers.
+//! Data flows one way: preset → scene → solver → observers.
 
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 
-use crate::preset::Preset;
-use crate::solver::{Simulation, StageCounts, StepMetrics};
-
-/// Severity of a log line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LogLevel {
-    Info,
-    Warn,
-    Error,
-}
-
-/// Wall time per stage (SPEC §15 `timing`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Timing {
-    pub setup: Duration,
-    pub diffusion: Duration,
-    pub mechanics: Duration,
-    pub failure: Duration,
-    pub cracks: Duration,
-    pub recording: Duration,
-    pub total: Duration,
-}
-
-/// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunStatus {
-    /// Reached the drying time.
-    Completed,
-    /// Stopped early (Ctrl-C, or a new edit in watch mode) at a step boundary.
-    Interrupted,
-}
-
-/// The result of a run.
-#[derive(Clone, Debug)]
-pub struct RunOutcome {
-    pub status: RunStatus,
-    pub steps: u64,
-    pub sim_time_s: f64,
-    pub timing: Timing,
-    pub counts: StageCounts,
-    pub warnings: Vec<String>,
-    pub final_metrics: StepMetrics,
-}
-
-/// Something that watches a run: the recording, the summary, the progress bar.
-pub trait Observer {
-    /// The scene is built; nothing has been stepped.
-    fn start(&mut self, preset: &Preset, sim: &Simulation) -> Result<()>;
-    /// After every step (cheap observers only).
-    fn step(&mut self, _sim: &Simulation) {}
-    /// A recorded step: step 0, every `record.every` steps, and the last one.
-    fn record(&mut self, sim: &Simulation, metrics: &StepMetrics) -> Result<()>;
-    /// A log line (parameters, warnings, errors).
-    fn log(&mut self, _level: LogLevel, _text: &str) {}
-    /// The run is over; write and close what is open. Called on interruption too.
-    fn finish(&mut self, sim: &Simulation, outcome: &RunOutcome) -> Result<()>;
-}
+use crate::config::{self, Preset};
+use crate::outputs::{LogLevel, Observer, RunOutcome, RunStatus, Timing};
+use crate::solver::units::SECONDS_PER_DAY;
+use crate::solver::Simulation;
 
 /// Builds the scene of `preset` and runs it, stopping at the next step boundary once `stop()`
 /// is true. Observer failures abort the run after the others are finished.
 pub fn run(preset: &Preset, observers: &mut [Box<dyn Observer + '_>], stop: &dyn Fn() -> bool) -> Result<RunOutcome> {
     let started = Instant::now();
     let config = preset.to_config();
-    let mut sim = Simulation::new(config).with_context(|| format!("cannot set up preset {}", preset.name))?;
+    let mut sim = Simulation::new(config)
+        .map_err(|e| anyhow::anyhow!("{}", config::explain_setup_error(&e)))
+        .with_context(|| format!("cannot set up preset {}", preset.name))?;
     let every = preset.record_every();
     let mut recording = Duration::ZERO;
 
@@ -132,7 +81,8 @@ pub fn run(preset: &Preset, observers: &mut [Box<dyn Observer + '_>], stop: &dyn
             Ok(())
         })?;
     } else if status == RunStatus::Interrupted {
-        let text = format!("run interrupted at step {} (t = {:.3} days)", sim.step_count(), sim.time_s() / 86_400.0);
+        let text =
+            format!("run interrupted at step {} (t = {:.3} days)", sim.step_count(), sim.time_s() / SECONDS_PER_DAY);
         notify(observers, &mut |o| {
             o.log(LogLevel::Warn, &text);
             Ok(())

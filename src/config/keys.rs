@@ -1,0 +1,246 @@
+//! The allowed range and meaning of every preset key. Types and defaults come from the typed
+//! schema ([`super::schema`]); the names an enum key accepts come from the enum's own serde
+//! names ([`variant_names`]), so each list exists once.
+
+use std::fmt;
+
+use serde::de::{self, DeserializeOwned, Visitor};
+use serde::Serialize;
+use toml::Value;
+
+use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
+use crate::solver::kernel::KernelKind;
+use crate::solver::mechanics::MechanicsSolverKind;
+use crate::solver::Effect;
+
+/// What a key accepts.
+#[derive(Clone, Copy, Debug)]
+pub enum Range {
+    /// A real number in a range; `open_*` excludes the end point.
+    Real {
+        min: f64,
+        max: f64,
+        open_min: bool,
+        open_max: bool,
+    },
+    Integer {
+        min: i64,
+        max: i64,
+    },
+    Bool,
+    /// Any string.
+    Text,
+    /// One of an enum's names.
+    OneOf(fn() -> &'static [&'static str]),
+    /// A list of distinct names of an enum.
+    ListOf(fn() -> &'static [&'static str]),
+}
+
+/// One key of the schema.
+#[derive(Clone, Copy, Debug)]
+pub struct KeyInfo {
+    /// Dotted path, e.g. `drying.dh_m2_per_s`.
+    pub path: &'static str,
+    pub range: Range,
+    /// Optional keys have no default: absent means "not set".
+    pub optional: bool,
+    pub help: &'static str,
+}
+
+const fn real(min: f64, max: f64, open_min: bool, open_max: bool) -> Range {
+    Range::Real { min, max, open_min, open_max }
+}
+
+const fn key(path: &'static str, range: Range, help: &'static str) -> KeyInfo {
+    KeyInfo { path, range, optional: false, help }
+}
+
+const fn optional(path: &'static str, range: Range, help: &'static str) -> KeyInfo {
+    KeyInfo { path, range, optional: true, help }
+}
+
+/// Every key a preset may hold (docs/model.md §13).
+#[rustfmt::skip]
+pub const KEYS: &[KeyInfo] = &[
+    key("description", Range::Text, "what this preset varies"),
+    optional("inherits", Range::Text, "preset this one extends (a name beside it, or a path)"),
+    key("effects", Range::ListOf(variant_names::<Effect>), "physics to compute (docs/model.md §8)"),
+    key("seed", Range::Integer { min: 0, max: i64::MAX }, "meso-structure seed"),
+    key("geometry.diameter_mm", real(1.0, 10_000.0, false, false), "disk diameter (mm)"),
+    key("geometry.dx_mm", real(0.01, 50.0, false, false), "particle spacing (mm)"),
+    key("geometry.h_over_dx", real(1.0, 3.0, false, false), "smoothing length over spacing"),
+    key("aggregates.pa", real(0.0, 1.0, false, true), "aggregate area fraction"),
+    key("aggregates.d_min_mm", real(0.0, 1000.0, true, false), "smallest aggregate diameter (mm)"),
+    key("aggregates.d_max_mm", real(0.0, 1000.0, true, false), "largest aggregate diameter (mm)"),
+    key("aggregates.max_attempts", Range::Integer { min: 1, max: 1_000_000_000 }, "placement attempts before giving up"),
+    key("drying.h0", real(0.0, 1.0, true, false), "initial relative humidity"),
+    key("drying.h_boundary", real(0.0, 1.0, false, false), "boundary relative humidity"),
+    key("drying.t_end_days", real(0.0, 36_500.0, true, false), "drying time (days)"),
+    key("drying.dh_m2_per_s", real(0.0, 1e-6, true, false), "mortar humidity diffusivity (m²/s)"),
+    key("drying.alpha", real(0.0, 0.01, false, false), "shrinkage coefficient per unit humidity"),
+    key("record.every", Range::Integer { min: 1, max: 1_000_000_000 }, "record every N steps"),
+    // Materials (docs/model.md §3).
+    key("materials.mortar.e_gpa", real(0.0, 1000.0, true, false), "Young's modulus (GPa)"),
+    key("materials.mortar.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
+    key("materials.mortar.strength_mpa", real(0.0, 1000.0, true, false), "tensile strength (MPa)"),
+    key("materials.mortar.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
+    key("materials.itz.e_gpa", real(0.0, 1000.0, true, false), "Young's modulus (GPa)"),
+    key("materials.itz.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
+    key("materials.itz.strength_mpa", real(0.0, 1000.0, true, false), "tensile strength (MPa)"),
+    key("materials.itz.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
+    key("materials.itz.diffusivity_ratio", real(0.0, 1e6, true, false), "ITZ diffusivity / Dh"),
+    key("materials.aggregate.e_gpa", real(0.0, 1000.0, true, false), "Young's modulus (GPa)"),
+    key("materials.aggregate.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
+    key("materials.aggregate.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
+    key("materials.aggregate.diffusivity_ratio", real(0.0, 1e6, true, false), "aggregate diffusivity / Dh"),
+    // Numerics (docs/model.md §1, §4, §11).
+    key("numerics.kernel", Range::OneOf(variant_names::<KernelKind>), "SPH kernel"),
+    key("numerics.kernel_correction", Range::Bool, "renormalise operators on the lattice stencil"),
+    key("numerics.diffusion_operator", Range::OneOf(variant_names::<DiffusionOperator>), "humidity operator"),
+    key("numerics.boundary", Range::OneOf(variant_names::<BoundaryTreatment>), "boundary humidity treatment"),
+    key("numerics.integrator", Range::OneOf(variant_names::<Integrator>), "time integrator"),
+    optional("numerics.dt_s", real(0.0, 1e9, true, false), "fixed time step (s); unset: ramp (implicit) or 0.9 of the bound (explicit)"),
+    key("numerics.dt_initial_s", real(0.0, 1e9, true, false), "first step of the ramp (s)"),
+    key("numerics.dt_growth", real(1.0, 10.0, false, false), "ramp growth factor per step"),
+    key("numerics.dt_max_s", real(0.0, 1e9, true, false), "largest ramp step (s)"),
+    key("numerics.cg_tolerance", real(0.0, 1e-2, true, false), "implicit solve: ‖residual‖₂ bound"),
+    key("numerics.cg_max_iterations", Range::Integer { min: 1, max: 10_000_000 }, "implicit solve: iteration cap"),
+    // Mechanics (docs/model.md §5–6).
+    key("mechanics.solver", Range::OneOf(variant_names::<MechanicsSolverKind>), "quasi-static solver"),
+    key("mechanics.tolerance", real(0.0, 0.1, true, false), "equilibrium: relative residual force"),
+    key("mechanics.max_iterations", Range::Integer { min: 1, max: 100_000_000 }, "equilibrium: iteration budget per solve"),
+    key("mechanics.coarse_blocks", Range::Integer { min: 0, max: 1000 }, "blocks across the disk in the CG coarse space (0: block-Jacobi only)"),
+    key("mechanics.hourglass", real(0.0, 100.0, false, false), "hourglass penalty γ (total_lagrangian_cg)"),
+    key("mechanics.round_iterations", Range::Integer { min: 0, max: 100_000_000 }, "iteration cap of the solves between failure rounds (0: full solves)"),
+    key("mechanics.strain_tolerance", real(0.0, 1e-2, false, false), "re-solve when α(h0 − h) moved by more than this"),
+    key("mechanics.viscosity_alpha", real(0.0, 10.0, false, false), "artificial viscosity α_Π (dynamic_relaxation)"),
+    key("mechanics.viscosity_beta", real(0.0, 10.0, false, false), "artificial viscosity β_Π (dynamic_relaxation)"),
+    key("mechanics.artificial_stress", real(0.0, 1.0, false, false), "artificial stress ε (dynamic_relaxation)"),
+    key("mechanics.artificial_stress_exponent", Range::Integer { min: 1, max: 16 }, "artificial stress exponent n (dynamic_relaxation)"),
+    // Failure and cracks (docs/model.md §7).
+    key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
+    key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
+    key("cracks.dominant_length_mm", real(0.0, 1000.0, true, false), "a crack at least this long is dominant (mm)"),
+];
+
+/// The key at a dotted path.
+pub fn find(path: &str) -> Option<&'static KeyInfo> {
+    KEYS.iter().find(|k| k.path == path)
+}
+
+/// The names an enum deserialises from, read from its serde derive: a derived enum hands its
+/// list of variant names to the deserializer, which here only keeps it.
+pub fn variant_names<T: DeserializeOwned>() -> &'static [&'static str] {
+    #[derive(Debug)]
+    struct Names(&'static [&'static str]);
+    impl fmt::Display for Names {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "{:?}", self.0)
+        }
+    }
+    impl std::error::Error for Names {}
+    impl de::Error for Names {
+        fn custom<M: fmt::Display>(_: M) -> Self {
+            Names(&[])
+        }
+    }
+    /// A deserializer that answers an enum request with the enum's names.
+    struct Probe;
+    impl<'de> de::Deserializer<'de> for Probe {
+        type Error = Names;
+        fn deserialize_any<V: Visitor<'de>>(self, _visitor: V) -> Result<V::Value, Names> {
+            Err(Names(&[]))
+        }
+        fn deserialize_enum<V: Visitor<'de>>(
+            self,
+            _name: &'static str,
+            variants: &'static [&'static str],
+            _visitor: V,
+        ) -> Result<V::Value, Names> {
+            Err(Names(variants))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+            option unit unit_struct newtype_struct seq tuple tuple_struct map struct identifier
+            ignored_any
+        }
+    }
+    match T::deserialize(Probe) {
+        Err(Names(names)) => names,
+        Ok(_) => &[],
+    }
+}
+
+/// The preset name of an enum value (its serde name), e.g. `wendland_c2`.
+pub fn name_of<T: Serialize>(value: &T) -> String {
+    match Value::try_from(value) {
+        Ok(Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(e) => format!("<{e}>"),
+    }
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Range::Real { min, max, open_min, open_max } => {
+                let lo = if open_min { "<" } else { "≤" };
+                let hi = if open_max { "<" } else { "≤" };
+                write!(f, "{} {lo} value {hi} {}", number(min), number(max))
+            }
+            Range::Integer { min, max } => {
+                if max == i64::MAX {
+                    write!(f, "an integer ≥ {min}")
+                } else {
+                    write!(f, "an integer from {min} to {max}")
+                }
+            }
+            Range::Bool => write!(f, "true or false"),
+            Range::Text => write!(f, "a string"),
+            Range::OneOf(names) => write!(f, "one of {}", quoted(names())),
+            Range::ListOf(names) => write!(f, "a list of distinct names from {}", quoted(names())),
+        }
+    }
+}
+
+/// A number as a reader writes it: 1e-6 rather than 0.000001.
+pub fn number(x: f64) -> String {
+    if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// `"a", "b"`.
+pub fn quoted(names: &[&str]) -> String {
+    names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")
+}
+
+/// A TOML value as a message shows it.
+pub fn show(v: &Value) -> String {
+    match v {
+        Value::String(s) => format!("\"{s}\""),
+        Value::Float(x) => number(*x),
+        Value::Array(items) => format!("[{}]", items.iter().map(show).collect::<Vec<_>>().join(", ")),
+        other => other.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn enum_names_come_from_serde() {
+        assert_eq!(variant_names::<KernelKind>(), ["wendland_c2", "cubic_spline"]);
+        assert_eq!(variant_names::<Effect>(), ["diffusion", "shrinkage", "cracking"]);
+        assert_eq!(name_of(&Integrator::CrankNicolson), "crank_nicolson");
+    }
+
+    #[test]
+    fn ranges_render_readably() {
+        assert_eq!(find("aggregates.pa").unwrap().range.to_string(), "0 ≤ value < 1");
+        assert_eq!(find("drying.dh_m2_per_s").unwrap().range.to_string(), "0 < value ≤ 1e-6");
+    }
+}

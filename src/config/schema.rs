@@ -1,0 +1,259 @@
+//! The preset schema: one typed section per TOML table, each with its `Default` — the single
+//! source of every default (docs/model.md §13). Sections deserialise with
+//! `deny_unknown_fields`; the allowed range and meaning of every key are in [`super::keys`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
+use crate::solver::kernel::KernelKind;
+use crate::solver::mechanics::MechanicsSolverKind;
+use crate::solver::Effect;
+
+/// A whole preset after inheritance and `--set` overrides: every key typed, defaults filled.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scene {
+    /// What this preset varies (never inherited).
+    pub description: String,
+    /// The preset this one extends (a name beside it, or a path).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inherits: Option<String>,
+    /// The physics to compute (docs/model.md §8).
+    pub effects: Vec<Effect>,
+    /// Seed of the meso-structure's random stream.
+    pub seed: u64,
+    pub geometry: Geometry,
+    pub aggregates: Aggregates,
+    pub drying: Drying,
+    pub record: Record,
+    pub materials: MaterialKeys,
+    pub numerics: Numerics,
+    pub mechanics: MechanicsKeys,
+    pub cracks: Cracks,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            description: String::new(),
+            inherits: None,
+            effects: vec![Effect::Diffusion],
+            seed: 1,
+            geometry: Geometry::default(),
+            aggregates: Aggregates::default(),
+            drying: Drying::default(),
+            record: Record::default(),
+            materials: MaterialKeys::default(),
+            numerics: Numerics::default(),
+            mechanics: MechanicsKeys::default(),
+            cracks: Cracks::default(),
+        }
+    }
+}
+
+/// `[geometry]`: the disk and its particle lattice (docs/model.md §1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Geometry {
+    pub diameter_mm: f64,
+    pub dx_mm: f64,
+    pub h_over_dx: f64,
+}
+
+impl Default for Geometry {
+    fn default() -> Self {
+        // The seed's 100 mm disk at 0.5 mm spacing (31,417 particles); h = 1.3 dx assumed.
+        Geometry { diameter_mm: 100.0, dx_mm: 0.5, h_over_dx: 1.3 }
+    }
+}
+
+/// `[aggregates]`: take-and-place (docs/model.md §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Aggregates {
+    pub pa: f64,
+    pub d_min_mm: f64,
+    pub d_max_mm: f64,
+    pub max_attempts: u64,
+}
+
+impl Default for Aggregates {
+    fn default() -> Self {
+        Aggregates { pa: 0.3, d_min_mm: 2.0, d_max_mm: 20.0, max_attempts: 2_000_000 }
+    }
+}
+
+/// `[drying]`: humidity and shrinkage (docs/model.md §4–5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Drying {
+    pub h0: f64,
+    pub h_boundary: f64,
+    pub t_end_days: f64,
+    pub dh_m2_per_s: f64,
+    pub alpha: f64,
+}
+
+impl Default for Drying {
+    fn default() -> Self {
+        Drying { h0: 1.0, h_boundary: 0.45, t_end_days: 28.0, dh_m2_per_s: 4e-10, alpha: 2e-4 }
+    }
+}
+
+/// `[record]`: how often a run sends its state to the outputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Record {
+    pub every: u64,
+}
+
+impl Default for Record {
+    fn default() -> Self {
+        Record { every: 1 }
+    }
+}
+
+/// `[materials]`: per-phase properties (docs/model.md §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaterialKeys {
+    pub mortar: MortarKeys,
+    pub itz: ItzKeys,
+    pub aggregate: AggregateKeys,
+}
+
+/// `[materials.mortar]`: the reference phase (its diffusivity is Dh itself).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MortarKeys {
+    pub e_gpa: f64,
+    pub nu: f64,
+    pub strength_mpa: f64,
+    pub density_kg_m3: f64,
+}
+
+impl Default for MortarKeys {
+    fn default() -> Self {
+        MortarKeys { e_gpa: 28.0, nu: 0.2, strength_mpa: 2.0, density_kg_m3: 2200.0 }
+    }
+}
+
+/// `[materials.itz]`: the interface transition zone.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ItzKeys {
+    pub e_gpa: f64,
+    pub nu: f64,
+    pub strength_mpa: f64,
+    pub density_kg_m3: f64,
+    pub diffusivity_ratio: f64,
+}
+
+impl Default for ItzKeys {
+    fn default() -> Self {
+        ItzKeys { e_gpa: 24.0, nu: 0.2, strength_mpa: 1.0, density_kg_m3: 2100.0, diffusivity_ratio: 2.0 }
+    }
+}
+
+/// `[materials.aggregate]`: never fails and does not shrink.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AggregateKeys {
+    pub e_gpa: f64,
+    pub nu: f64,
+    pub density_kg_m3: f64,
+    pub diffusivity_ratio: f64,
+}
+
+impl Default for AggregateKeys {
+    fn default() -> Self {
+        AggregateKeys { e_gpa: 72.0, nu: 0.2, density_kg_m3: 2650.0, diffusivity_ratio: 0.01 }
+    }
+}
+
+/// `[numerics]`: kernel, humidity operator, boundary, integrator and time steps (§1, §4, §11).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Numerics {
+    pub kernel: KernelKind,
+    pub kernel_correction: bool,
+    pub diffusion_operator: DiffusionOperator,
+    pub boundary: BoundaryTreatment,
+    pub integrator: Integrator,
+    /// A fixed step instead of the ramp (unset by default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dt_s: Option<f64>,
+    pub dt_initial_s: f64,
+    pub dt_growth: f64,
+    pub dt_max_s: f64,
+    pub cg_tolerance: f64,
+    pub cg_max_iterations: u64,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            kernel: KernelKind::WendlandC2,
+            kernel_correction: true,
+            diffusion_operator: DiffusionOperator::SinglePass,
+            boundary: BoundaryTreatment::GhostWall,
+            integrator: Integrator::CrankNicolson,
+            dt_s: None,
+            dt_initial_s: 60.0,
+            dt_growth: 1.1,
+            dt_max_s: crate::solver::units::SECONDS_PER_DAY,
+            cg_tolerance: 1e-8,
+            cg_max_iterations: 20_000,
+        }
+    }
+}
+
+/// `[mechanics]`: the quasi-static solver (docs/model.md §5–6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MechanicsKeys {
+    pub solver: MechanicsSolverKind,
+    pub tolerance: f64,
+    pub max_iterations: u64,
+    pub coarse_blocks: u64,
+    pub hourglass: f64,
+    pub round_iterations: u64,
+    pub strain_tolerance: f64,
+    pub viscosity_alpha: f64,
+    pub viscosity_beta: f64,
+    pub artificial_stress: f64,
+    pub artificial_stress_exponent: u32,
+}
+
+impl Default for MechanicsKeys {
+    fn default() -> Self {
+        MechanicsKeys {
+            solver: MechanicsSolverKind::TotalLagrangianCg,
+            tolerance: 1e-4,
+            max_iterations: 50_000,
+            coarse_blocks: 32,
+            hourglass: 1.0,
+            round_iterations: 0,
+            strain_tolerance: 5e-7,
+            viscosity_alpha: 1.0,
+            viscosity_beta: 0.0,
+            artificial_stress: 0.3,
+            artificial_stress_exponent: 4,
+        }
+    }
+}
+
+/// `[cracks]`: failure rounds and crack counting (docs/model.md §7).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Cracks {
+    pub failure_band: f64,
+    pub max_rounds: u64,
+    pub dominant_length_mm: f64,
+}
+
+impl Default for Cracks {
+    fn default() -> Self {
+        Cracks { failure_band: 0.05, max_rounds: 2_000, dominant_length_mm: 10.0 }
+    }
+}

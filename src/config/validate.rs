@@ -1,0 +1,181 @@
+//! The one validation pass of a preset: every key known, of its type and in its range (against
+//! [`super::keys::KEYS`]), then the rules between keys, on the typed [`Scene`]. Every message
+//! names the key, the value and what is allowed.
+
+use toml::{Table, Value};
+
+use super::keys::{self, number, quoted, show, KeyInfo, Range, KEYS};
+use super::schema::Scene;
+use super::PresetError;
+use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
+use crate::solver::Effect;
+
+/// Flattens a table into dotted leaf paths (arrays are leaves).
+pub fn flatten(prefix: &str, table: &Table, out: &mut Vec<(String, Value)>) {
+    for (k, v) in table {
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            Value::Table(t) => flatten(&path, t, out),
+            other => out.push((path, other.clone())),
+        }
+    }
+}
+
+/// Checks every leaf of the merged table: known key, right type, in range.
+pub fn check_leaves(merged: &Table) -> Result<(), PresetError> {
+    let mut leaves = Vec::new();
+    flatten("", merged, &mut leaves);
+    for (path, value) in leaves {
+        let Some(info) = keys::find(&path) else {
+            return Err(PresetError::UnknownKey { hint: hint_for(&path), key: path });
+        };
+        check_value(&path, info, &value)?;
+    }
+    Ok(())
+}
+
+/// Checks one leaf value against its key's range.
+fn check_value(key: &str, info: &KeyInfo, v: &Value) -> Result<(), PresetError> {
+    let wrong = |expected: String| PresetError::WrongType { key: key.to_string(), value: show(v), expected };
+    let out_of_range =
+        || PresetError::OutOfRange { key: key.to_string(), value: show(v), allowed: info.range.to_string() };
+    match info.range {
+        Range::Real { min, max, open_min, open_max } => {
+            let x = match v {
+                Value::Float(x) => *x,
+                Value::Integer(i) => *i as f64,
+                _ => return Err(wrong(format!("a number ({})", info.range))),
+            };
+            let above_min = if open_min { x > min } else { x >= min };
+            let below_max = if open_max { x < max } else { x <= max };
+            if !x.is_finite() || !above_min || !below_max {
+                return Err(out_of_range());
+            }
+        }
+        Range::Integer { min, max } => {
+            let Value::Integer(i) = v else { return Err(wrong(format!("an integer ({})", info.range))) };
+            if *i < min || *i > max {
+                return Err(out_of_range());
+            }
+        }
+        Range::Bool => {
+            if !v.is_bool() {
+                return Err(wrong("true or false".into()));
+            }
+        }
+        Range::Text => {
+            if !v.is_str() {
+                return Err(wrong(info.range.to_string()));
+            }
+        }
+        Range::OneOf(names) => {
+            let Value::String(s) = v else { return Err(wrong(info.range.to_string())) };
+            if !names().contains(&s.as_str()) {
+                return Err(out_of_range());
+            }
+        }
+        Range::ListOf(names) => {
+            let Value::Array(items) = v else { return Err(wrong(info.range.to_string())) };
+            let mut seen = Vec::new();
+            for item in items {
+                let Value::String(s) = item else { return Err(wrong(info.range.to_string())) };
+                if !names().contains(&s.as_str()) || seen.contains(s) {
+                    return Err(out_of_range());
+                }
+                seen.push(s.clone());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Suggests the known keys under the same section, for an unknown-key message.
+fn hint_for(key: &str) -> String {
+    let section_of = |path: &'static str| path.rsplit_once('.').map(|(s, _)| s).unwrap_or("");
+    let section = key.rsplit_once('.').map(|(s, _)| s).unwrap_or("");
+    let siblings: Vec<&str> = KEYS.iter().filter(|k| section_of(k.path) == section).map(|k| k.path).collect();
+    if siblings.is_empty() {
+        let mut sections: Vec<&str> = KEYS.iter().filter_map(|k| k.path.split_once('.').map(|(a, _)| a)).collect();
+        sections.dedup();
+        format!(" (known sections: {})", sections.join(", "))
+    } else {
+        format!(" (known keys here: {})", siblings.join(", "))
+    }
+}
+
+/// Relations between keys that a single range cannot express.
+pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
+    let invalid = |key: &str, message: String| Err(PresetError::Invalid { key: key.into(), message });
+    let effects = &scene.effects;
+    if effects.is_empty() {
+        let all = quoted(keys::variant_names::<Effect>());
+        return invalid("effects", format!("must name at least one effect (allowed: {all})"));
+    }
+    let has = |e: Effect| effects.contains(&e);
+    for (effect, needs, why) in [
+        (Effect::Shrinkage, Effect::Diffusion, "the humidity drives it"),
+        (Effect::Cracking, Effect::Shrinkage, "the stress drives it"),
+    ] {
+        if has(effect) && !has(needs) {
+            let (e, n) = (keys::name_of(&effect), keys::name_of(&needs));
+            return invalid("effects", format!("\"{e}\" needs \"{n}\" ({why})"));
+        }
+    }
+    let a = &scene.aggregates;
+    let diameter = scene.geometry.diameter_mm;
+    if a.d_min_mm > a.d_max_mm {
+        return invalid(
+            "aggregates.d_min_mm",
+            format!(
+                "= {} exceeds aggregates.d_max_mm = {} (allowed: d_min_mm ≤ d_max_mm)",
+                number(a.d_min_mm),
+                number(a.d_max_mm)
+            ),
+        );
+    }
+    if a.pa > 0.0 && a.d_max_mm >= diameter {
+        return invalid(
+            "aggregates.d_max_mm",
+            format!(
+                "= {} does not fit in the disk (allowed: below geometry.diameter_mm = {})",
+                number(a.d_max_mm),
+                number(diameter)
+            ),
+        );
+    }
+    // Fewer than eight spacings across the disk leave no interior to speak of.
+    const MIN_SPACINGS_ACROSS: f64 = 8.0;
+    let dx = scene.geometry.dx_mm;
+    if dx > diameter / MIN_SPACINGS_ACROSS {
+        return invalid(
+            "geometry.dx_mm",
+            format!(
+                "= {} leaves too few particles (allowed: ≤ geometry.diameter_mm / 8 = {})",
+                number(dx),
+                number(diameter / MIN_SPACINGS_ACROSS)
+            ),
+        );
+    }
+    let d = &scene.drying;
+    if d.h_boundary > d.h0 {
+        return invalid(
+            "drying.h_boundary",
+            format!("= {} is above drying.h0 = {} (allowed: 0 ≤ h_boundary ≤ h0)", number(d.h_boundary), number(d.h0)),
+        );
+    }
+    let n = &scene.numerics;
+    if n.dt_initial_s > n.dt_max_s {
+        return invalid(
+            "numerics.dt_initial_s",
+            format!("= {} exceeds numerics.dt_max_s = {}", number(n.dt_initial_s), number(n.dt_max_s)),
+        );
+    }
+    let two_step = n.diffusion_operator == DiffusionOperator::TwoStep;
+    if two_step && n.boundary == BoundaryTreatment::GhostWall {
+        return invalid("numerics.boundary", "\"ghost_wall\" is defined for the single_pass operator only (allowed with two_step: \"ghost_ring\", \"fixed_surface\")".into());
+    }
+    if two_step && n.boundary == BoundaryTreatment::FixedSurface && n.integrator != Integrator::ExplicitEuler {
+        return invalid("numerics.boundary", "\"fixed_surface\" with two_step needs numerics.integrator = \"explicit_euler\" (its truncated stencils are not symmetric, so CG cannot solve them)".into());
+    }
+    Ok(())
+}

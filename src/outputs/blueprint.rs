@@ -1,0 +1,147 @@
+//! The recording's default layout (docs/model.md §14): the particle views side by side, all
+//! with the same visual bounds so the disk is drawn at one size, one plot per unit of the
+//! metric series, and the log.
+//!
+//! Rerun 0.36's Rust blueprint builder has no setter for a 2D view's visual bounds, so the
+//! layout is built with it, captured in memory, and the bounds are added to the same
+//! blueprint store under each view's own path before the whole is sent.
+
+use anyhow::{Context, Result};
+use rerun::blueprint::{
+    BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextLogView, TimeSeriesView, Vertical,
+};
+use rerun::external::re_log_types::{EntityPath, LogMsg};
+use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
+use rerun::external::re_sdk_types::datatypes::{Range1D, Range2D};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+
+use super::recording::APPLICATION_ID;
+
+/// What the layout shows.
+#[derive(Clone, Copy, Debug)]
+pub struct Layout {
+    /// The scene computes stresses (a stress view and the solver plots).
+    pub with_stress: bool,
+    /// The scene computes cracks (a damage-and-cracks view and the crack plots).
+    pub with_cracks: bool,
+    /// Half the side of the square every 2D view shows, centred on the disk (mm).
+    pub half_extent_mm: f64,
+}
+
+/// One metric plot: a title and the `/stats` series it holds (all in one unit).
+struct Plot {
+    title: &'static str,
+    series: &'static [&'static str],
+    /// Shown only with stresses (`Some(true)`), only with cracks (`Some(false)`), or always.
+    needs: Needs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Needs {
+    Always,
+    Stress,
+    Cracks,
+}
+
+/// The plots, one per unit, so that no series is flattened by another's scale.
+const PLOTS: &[Plot] = &[
+    Plot { title: "Humidity (fraction)", series: &["/stats/mean_humidity"], needs: Needs::Always },
+    Plot { title: "Failed fraction", series: &["/stats/failed_fraction"], needs: Needs::Cracks },
+    Plot { title: "Cracks (count)", series: &["/stats/crack_count", "/stats/dominant_cracks"], needs: Needs::Cracks },
+    Plot { title: "Crack length (mm)", series: &["/stats/crack_length_mm"], needs: Needs::Cracks },
+    Plot { title: "Max principal stress (MPa)", series: &["/stats/max_principal_stress_mpa"], needs: Needs::Stress },
+    Plot { title: "Equilibria per step", series: &["/stats/mechanics/equilibria"], needs: Needs::Stress },
+    Plot { title: "Solver iterations per step", series: &["/stats/mechanics/iterations"], needs: Needs::Stress },
+    Plot { title: "Worst relative residual", series: &["/stats/mechanics/worst_residual"], needs: Needs::Stress },
+];
+
+/// A 2D view as a container entry, with the blueprint path its properties go under.
+fn spatial(name: &str, contents: &[&str]) -> (ContainerLike, EntityPath) {
+    let view: ContainerLike = Spatial2DView::new(name).with_origin("/").with_contents(contents.iter().copied()).into();
+    let path = match &view {
+        ContainerLike::View(v) => v.blueprint_path(),
+        _ => unreachable!("a view converts to ContainerLike::View"),
+    };
+    (view, path)
+}
+
+/// The layout as blueprint messages, with the visual bounds of every 2D view, ready for
+/// [`RecordingStream::send_blueprint`].
+fn messages(layout: Layout) -> Result<(Vec<LogMsg>, LogMsg)> {
+    let mut bounded = Vec::new();
+    let mut add = |name: &str, contents: &[&str]| {
+        let (view, path) = spatial(name, contents);
+        bounded.push(path);
+        view
+    };
+    let mut views = vec![add("Humidity", &["/sim/particles", "/sim/aggregates"])];
+    if layout.with_cracks {
+        views.push(add("Damage and cracks", &["/sim/phase_map", "/sim/aggregates", "/sim/damage", "/sim/cracks"]));
+    }
+    let phases = add("Phases", &["/sim/phase_map", "/sim/aggregates"]);
+    if layout.with_stress {
+        let stress = add("Max principal stress", &["/sim/stress_map", "/sim/aggregates"]);
+        views.push(Tabs::new([stress, phases]).into());
+    } else {
+        views.push(phases);
+    }
+    let plots: Vec<ContainerLike> = PLOTS
+        .iter()
+        .filter(|p| match p.needs {
+            Needs::Always => true,
+            Needs::Stress => layout.with_stress,
+            Needs::Cracks => layout.with_cracks,
+        })
+        .map(|p| TimeSeriesView::new(p.title).with_origin("/stats").with_contents(p.series.iter().copied()).into())
+        .collect();
+    let below = Horizontal::new([
+        Tabs::new(plots).into(),
+        TextLogView::new("Log").with_origin("/log").with_contents(["/log/**"]).into(),
+    ]);
+    let blueprint = rerun::blueprint::Blueprint::new(
+        Vertical::new([Horizontal::new(views).into(), below.into()]).with_row_shares([0.65, 0.35]),
+    );
+
+    // The builder's messages, captured from a stream in memory.
+    let (capture, storage) = RecordingStreamBuilder::new(APPLICATION_ID).memory()?;
+    blueprint.send(&capture, BlueprintActivation { make_active: false, make_default: true })?;
+    let mut activation = None;
+    let mut msgs = Vec::new();
+    let mut blueprint_id = None;
+    for msg in storage.take() {
+        match msg {
+            LogMsg::BlueprintActivationCommand(_) => activation = Some(msg),
+            LogMsg::SetStoreInfo(ref info) if info.info.store_id.is_blueprint() => {
+                blueprint_id = Some(info.info.store_id.clone());
+                msgs.push(msg);
+            }
+            _ if msg.store_id().is_blueprint() => msgs.push(msg),
+            _ => {}
+        }
+    }
+    let blueprint_id = blueprint_id.context("the blueprint builder sent no store info")?;
+    let activation = activation.context("the blueprint builder sent no activation")?;
+
+    // The visual bounds, in the same blueprint store.
+    let (extra, extra_storage) = RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_id(blueprint_id.recording_id().clone())
+        .blueprint()
+        .memory()?;
+    extra.set_time_sequence("blueprint", 0);
+    let e = layout.half_extent_mm;
+    let bounds = VisualBounds2D::new(Range2D { x_range: Range1D([-e, e]), y_range: Range1D([-e, e]) });
+    for path in &bounded {
+        extra.log(path.join(&EntityPath::from_single_string("VisualBounds2D")), &bounds)?;
+    }
+    msgs.extend(extra_storage.take().into_iter().filter(|m| !matches!(m, LogMsg::SetStoreInfo(_))));
+    Ok((msgs, activation))
+}
+
+/// Sends the default layout to `rec` (as the default blueprint, not forced on a viewer that
+/// has one of its own).
+pub fn send(rec: &RecordingStream, layout: Layout) -> Result<()> {
+    let (msgs, activation) = messages(layout)?;
+    let LogMsg::BlueprintActivationCommand(command) = activation else { unreachable!("matched above") };
+    rec.send_blueprint(msgs, command);
+    Ok(())
+}

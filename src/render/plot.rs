@@ -1,0 +1,130 @@
+//! The study's plot: error against wall time on log–log axes, drawn on a [`Canvas`].
+
+use super::canvas::Canvas;
+
+/// One measured setting on the plot.
+#[derive(Clone, Copy, Debug)]
+pub struct Marker {
+    /// Which panel (0 or 1).
+    pub panel: usize,
+    pub wall_s: f64,
+    pub error_pct: f64,
+    /// Index of its family of settings (its colour).
+    pub family: usize,
+    /// On the Pareto front: ringed and joined.
+    pub pareto: bool,
+}
+
+/// Error against wall time, log–log, one panel per title; the Pareto front joined and ringed,
+/// each family of settings in its own colour (at most eight).
+pub fn error_against_time(titles: [&str; 2], families: &[&str], points: &[Marker]) -> (usize, usize, Vec<u8>) {
+    const PW: usize = 520;
+    const PH: usize = 380;
+    const ML: usize = 70;
+    const MT: usize = 50;
+    const MB: usize = 60;
+    const GAP: usize = 40;
+    let (w, h) = (ML + PW + GAP + ML + PW + 30, MT + PH + MB + 60);
+    let mut c = Canvas::new(w, h);
+    let colours: [[u8; 3]; 8] = [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [23, 190, 207],
+    ];
+    let black = [20, 20, 20];
+    let grey = [215, 215, 215];
+    for (k, title) in titles.into_iter().enumerate() {
+        let left = ML + k * (PW + GAP + ML);
+        let pts: Vec<&Marker> = points.iter().filter(|p| p.panel == k && p.wall_s > 0.0 && p.error_pct > 0.0).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let lg = |v: f64| v.log10();
+        let (mut t0, mut t1, mut e0, mut e1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for p in &pts {
+            t0 = t0.min(lg(p.wall_s));
+            t1 = t1.max(lg(p.wall_s));
+            e0 = e0.min(lg(p.error_pct));
+            e1 = e1.max(lg(p.error_pct));
+        }
+        let (t0, t1, e0, e1) =
+            (t0.floor(), t1.ceil().max(t0.floor() + 1.0), e0.floor(), e1.ceil().max(e0.floor() + 1.0));
+        let to_px = |t: f64, e: f64| -> (i64, i64) {
+            let x = left as f64 + (lg(t) - t0) / (t1 - t0) * PW as f64;
+            let y = MT as f64 + (1.0 - (lg(e) - e0) / (e1 - e0)) * PH as f64;
+            (x.round() as i64, y.round() as i64)
+        };
+        // Decade grid and labels.
+        let mut d = t0;
+        while d <= t1 + 1e-9 {
+            let x = left as f64 + (d - t0) / (t1 - t0) * PW as f64;
+            c.rect(x as i64, MT as i64, 1, PH as i64, grey);
+            c.text(x as i64 - 12, (MT + PH + 8) as i64, 1, &decade_label(d), black);
+            d += 1.0;
+        }
+        let mut d = e0;
+        while d <= e1 + 1e-9 {
+            let y = MT as f64 + (1.0 - (d - e0) / (e1 - e0)) * PH as f64;
+            c.rect(left as i64, y as i64, PW as i64, 1, grey);
+            c.text(left as i64 - 52, y as i64 - 4, 1, &decade_label(d), black);
+            d += 1.0;
+        }
+        // Frame.
+        c.rect(left as i64, MT as i64, PW as i64, 1, black);
+        c.rect(left as i64, (MT + PH) as i64, PW as i64, 1, black);
+        c.rect(left as i64, MT as i64, 1, PH as i64, black);
+        c.rect((left + PW) as i64, MT as i64, 1, PH as i64 + 1, black);
+
+        c.text(left as i64, 16, 2, title, black);
+        c.text((left + PW / 2 - 44) as i64, (MT + PH + 24) as i64, 1, "wall time (s)", black);
+        // Pareto front.
+        let mut front: Vec<&&Marker> = pts.iter().filter(|p| p.pareto).collect();
+        front.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+        for pair in front.windows(2) {
+            c.line(to_px(pair[0].wall_s, pair[0].error_pct), to_px(pair[1].wall_s, pair[1].error_pct), black);
+        }
+        for p in &pts {
+            let fam = p.family.min(colours.len() - 1);
+            let (x, y) = to_px(p.wall_s, p.error_pct);
+            c.rect(x - 4, y - 4, 9, 9, colours[fam]);
+            if p.pareto {
+                ring(&mut c, x, y, 8, black);
+            }
+        }
+    }
+    // Legend.
+    let mut x = ML as i64;
+    let y = (MT + PH + MB) as i64;
+    for (fam, col) in families.iter().zip(colours) {
+        c.rect(x, y, 10, 10, col);
+        c.text(x + 14, y + 1, 1, fam, black);
+        x += 14 + 8 * fam.len() as i64 + 20;
+    }
+    ring(&mut c, x + 5, y + 5, 8, black);
+    c.text(x + 18, y + 1, 1, "Pareto front", black);
+    (w, h, c.px)
+}
+
+fn ring(c: &mut Canvas, x: i64, y: i64, r: i64, col: [u8; 3]) {
+    for k in 0..64 {
+        let a = k as f64 / 64.0 * std::f64::consts::TAU;
+        let b = (k + 1) as f64 / 64.0 * std::f64::consts::TAU;
+        let p = |t: f64| (x + (r as f64 * t.cos()).round() as i64, y + (r as f64 * t.sin()).round() as i64);
+        c.line(p(a), p(b), col);
+    }
+}
+
+fn decade_label(d: f64) -> String {
+    let v = 10f64.powf(d);
+    if (0.001..10_000.0).contains(&v) {
+        let s = format!("{v}");
+        s
+    } else {
+        format!("1e{d:.0}")
+    }
+}
