@@ -26,6 +26,16 @@ fn errors(sets: &[&str]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Asserts the L2 errors at the three τ below `bounds` (fractions).
+fn assert_below(label: &str, e: &[(f64, f64)], bounds: [f64; 3]) {
+    for ((tau, (l2, _)), bound) in TAUS.iter().zip(e).zip(bounds) {
+        assert!(*l2 < bound, "{label}: L2 error {:.4} % at τ = {tau}, bound {:.3} %", l2 * 100.0, bound * 100.0);
+    }
+}
+
+/// Bounds: twice the measured L2 errors 0.102 / 0.066 / 0.070 % and mean errors 0.031 /
+/// 0.026 / 0.016 % (`cargo test --release --test diffusion_exact -- --nocapture`). Losing the
+/// ghost-wall correction (the plain ring: 1.4 %) or the kernel correction fails them.
 #[test]
 fn default_numerics_match_the_bessel_solution_at_half_a_millimetre() {
     let e = errors(&[]);
@@ -35,8 +45,10 @@ fn default_numerics_match_the_bessel_solution_at_half_a_millimetre() {
             l2 * 100.0,
             mean * 100.0
         );
-        assert!(*l2 < 0.02, "L2 error {l2} at τ = {tau}");
-        assert!(mean.abs() < 0.01, "mean error {mean} at τ = {tau}");
+    }
+    assert_below("defaults, dx = 0.5 mm", &e, [0.0021, 0.0014, 0.0014]);
+    for ((tau, (_, mean)), bound) in TAUS.iter().zip(&e).zip([0.00062, 0.00052, 0.00033]) {
+        assert!(mean.abs() < bound, "mean error {mean} at τ = {tau}, bound {bound}");
     }
 }
 
@@ -50,6 +62,12 @@ fn error_falls_as_the_lattice_refines() {
             "dx = {dx} mm: L2 errors {}",
             e.iter().map(|(l2, _)| format!("{:.4} %", l2 * 100.0)).collect::<Vec<_>>().join(", ")
         );
+        // Twice the measured 0.723 / 0.408 / 0.470 % (2 mm), 0.239 / 0.143 / 0.161 % (1 mm).
+        match dx {
+            "2" => assert_below("dx = 2 mm", &e, [0.0145, 0.0082, 0.0094]),
+            "1" => assert_below("dx = 1 mm", &e, [0.0048, 0.0029, 0.0033]),
+            _ => {}
+        }
         if let Some(prev) = &previous {
             for (k, ((l2, _), (l2_prev, _))) in e.iter().zip(prev).enumerate() {
                 assert!(l2 < l2_prev, "τ = {}: error {l2} at dx = {dx} mm is not below {l2_prev}", TAUS[k]);
@@ -59,18 +77,20 @@ fn error_falls_as_the_lattice_refines() {
     }
 }
 
-/// The same comparison for the other operator and boundary choices, printed for the record;
-/// each must at least converge to the right mean within 3 %.
+/// The same comparison for the other operator and boundary choices the README quantifies, at
+/// dx = 0.5 mm, each held to twice its measured L2 errors (listed with each case, %), and to
+/// the right mean within 3 %.
 #[test]
 fn alternative_numerics_are_reported() {
-    for sets in [
-        vec!["numerics.boundary=ghost_ring"],
-        vec!["numerics.boundary=fixed_surface"],
-        vec!["numerics.integrator=implicit_euler"],
-        vec!["numerics.diffusion_operator=two_step", "numerics.boundary=ghost_ring"],
-        vec!["numerics.kernel=cubic_spline"],
-        vec!["numerics.kernel_correction=false"],
-    ] {
+    let cases: [(Vec<&str>, [f64; 3]); 6] = [
+        (vec!["numerics.boundary=ghost_ring"], [1.444, 1.166, 1.625]),
+        (vec!["numerics.boundary=fixed_surface"], [1.784, 1.453, 2.053]),
+        (vec!["numerics.integrator=implicit_euler"], [0.470, 0.800, 2.970]),
+        (vec!["numerics.diffusion_operator=two_step", "numerics.boundary=ghost_ring"], [4.480, 3.577, 4.848]),
+        (vec!["numerics.kernel=cubic_spline"], [0.109, 0.070, 0.075]),
+        (vec!["numerics.kernel_correction=false"], [0.722, 1.365, 4.476]),
+    ];
+    for (sets, measured_pct) in cases {
         let e = errors(&sets);
         println!(
             "{}: L2 {}; mean {}",
@@ -78,8 +98,9 @@ fn alternative_numerics_are_reported() {
             e.iter().map(|(l2, _)| format!("{:.3} %", l2 * 100.0)).collect::<Vec<_>>().join(", "),
             e.iter().map(|(_, m)| format!("{:+.3} %", m * 100.0)).collect::<Vec<_>>().join(", ")
         );
-        for (l2, mean) in e {
-            assert!(l2 < 0.08 && mean.abs() < 0.03, "{sets:?}: L2 {l2}, mean {mean}");
+        assert_below(&sets.join(" "), &e, measured_pct.map(|m| 2.0 * m / 100.0));
+        for (_, mean) in e {
+            assert!(mean.abs() < 0.03, "{sets:?}: mean {mean}");
         }
     }
 }

@@ -5,7 +5,7 @@ mod common;
 use std::time::Instant;
 
 use workbench::solver::geometry::ParticleSet;
-use workbench::solver::meso::{self, MesoConfig, MesoError, Phase};
+use workbench::solver::meso::{self, Aggregate, MesoConfig, MesoError, Phase};
 use workbench::solver::Simulation;
 
 #[test]
@@ -77,24 +77,18 @@ fn the_same_seed_gives_the_same_structure() {
 /// every published structure, so it must show up here.
 #[test]
 fn seed_one_structure_is_pinned() {
+    // The baseline's structure of seed 1, written down once (printed by this test's earlier
+    // form); any change of the random stream (ChaCha8 seeded with 1 and the uniform draw of
+    // meso.rs) or of take-and-place changes these numbers, whatever crate versions are linked.
+    let expected = [
+        Aggregate { x: -9.751433633515189e-3, y: -4.19616291070218e-2, radius: 6.369041628413694e-3 },
+        Aggregate { x: -2.8067541951619986e-2, y: -2.1630940869626233e-2, radius: 7.395492013129979e-3 },
+        Aggregate { x: 2.0662407208556194e-2, y: -1.6742843662497855e-3, radius: 6.1948822342033725e-3 },
+    ];
     let config = common::config("baseline", &[]);
     let m = meso::generate(&config.meso, config.radius_m).unwrap();
-    let first = m.aggregates[0];
-    let again = meso::generate(&config.meso, config.radius_m).unwrap();
-    assert_eq!(again.aggregates[0], first);
-    // The first candidate from ChaCha8 seeded with 1 that fits: recompute it independently.
-    use rand_chacha::rand_core::{RngCore, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let mut q = || ((rng.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-    let (r_disk, d_min, d_max) = (0.05, 2e-3, 20e-3);
-    let expected = loop {
-        let (x, y) = (-r_disk + 2.0 * r_disk * q(), -r_disk + 2.0 * r_disk * q());
-        let r = 0.5 * (d_min + (d_max - d_min) * q());
-        if (x * x + y * y).sqrt() + r <= r_disk {
-            break (x, y, r);
-        }
-    };
-    assert_eq!((first.x, first.y, first.radius), expected);
+    assert_eq!(m.aggregates[..3], expected);
+    assert_eq!((m.aggregates.len(), m.attempts), (29, 89));
 }
 
 #[test]

@@ -33,12 +33,16 @@ fn homogeneous(dx_mm: f64, solver: MechanicsSolverKind) -> (Simulation, Mechanic
 /// docs/model.md §10.2. The total-Lagrangian solver reproduces free shrinkage to solver precision
 /// (its corrected gradients are exact for the linear field). The seed's plain-SPH formulation
 /// does not: its truncated kernels at the surface push on the outer rows, which settle with a
-/// spurious stress of the order of EαΔh there; deeper than 3 mm it is small. Both are printed.
+/// spurious stress of the order of EαΔh there; deeper than 3 mm it is small.
+///
+/// Bounds: twice the figures measured at dx = 1 mm (`cargo test --release --test
+/// mechanics_exact -- --nocapture`): total-Lagrangian displacement 4.9·10⁻⁸, stress 2.0·10⁻⁸
+/// (1.4·10⁻⁸ deeper than 3 mm); dynamic relaxation 5.3 %, 1.05 and 1.24 %.
 #[test]
 fn free_shrinkage_contracts_without_stress() {
     for (solver, u_tol, s_tol, deep_tol) in [
-        (MechanicsSolverKind::TotalLagrangianCg, 0.02, 0.01, 0.01),
-        (MechanicsSolverKind::DynamicRelaxation, 0.1, 1.5, 0.1),
+        (MechanicsSolverKind::TotalLagrangianCg, 1.0e-7, 4.1e-8, 2.8e-8),
+        (MechanicsSolverKind::DynamicRelaxation, 0.107, 2.1, 0.025),
     ] {
         let (sim, mut m) = homogeneous(1.0, solver);
         let c = sim.config();
@@ -95,25 +99,47 @@ fn radial_drying(dx_mm: f64, solver: MechanicsSolverKind) -> StressErrors {
     e
 }
 
+/// Upper bounds on the errors of radial drying, as fractions of the exact σ_θ(R).
+struct Bounds {
+    profile: f64,
+    surface_hoop: f64,
+    pointwise_deep: f64,
+    centre: f64,
+    rms: f64,
+}
+
+fn assert_within(e: &StressErrors, b: &Bounds, label: &str) {
+    assert!(e.profile < b.profile, "{label}: profile {e:?}");
+    assert!(e.surface_hoop.abs() < b.surface_hoop, "{label}: outer-row hoop {e:?}");
+    assert!(e.pointwise_deep < b.pointwise_deep, "{label}: pointwise {e:?}");
+    assert!(e.centre < b.centre, "{label}: centre {e:?}");
+    assert!(e.rms < b.rms, "{label}: RMS {e:?}");
+}
+
+/// Bounds: twice the figures measured (README, "Mechanics against the exact solutions"):
+/// dx = 1 mm profile 0.22 %, outer-row hoop −4.4 %, pointwise beyond 2 mm 4.8 %, centre
+/// 0.16 %, RMS 0.73 %; dx = 0.5 mm 0.11 %, −5.7 %, 3.9 %, 0.07 %, 0.51 %.
 #[test]
 fn radial_drying_matches_timoshenko() {
     let coarse = radial_drying(1.0, MechanicsSolverKind::TotalLagrangianCg);
     let fine = radial_drying(0.5, MechanicsSolverKind::TotalLagrangianCg);
-    for e in [&coarse, &fine] {
-        assert!(e.profile < 0.05, "{e:?}");
-        assert!(e.surface_hoop.abs() < 0.10, "{e:?}");
-        assert!(e.pointwise_deep < 0.05, "{e:?}");
-        assert!(e.centre < 0.02, "{e:?}");
-    }
+    let at_1mm = Bounds { profile: 0.0044, surface_hoop: 0.088, pointwise_deep: 0.096, centre: 0.0032, rms: 0.0146 };
+    let at_half = Bounds { profile: 0.0022, surface_hoop: 0.114, pointwise_deep: 0.078, centre: 0.0014, rms: 0.0102 };
+    assert_within(&coarse, &at_1mm, "dx = 1 mm");
+    assert_within(&fine, &at_half, "dx = 0.5 mm");
     assert!(fine.rms < coarse.rms, "{coarse:?} → {fine:?}");
     assert!(fine.pointwise_deep < coarse.pointwise_deep, "{coarse:?} → {fine:?}");
 }
 
 /// The seed's formulation (dynamic relaxation) on the same problem: it converges, and its
-/// plain-SPH surface is measured (it overestimates the outer-row hoop stress by ~18 %).
+/// plain-SPH surface overestimates the outer-row hoop stress. Bounds: twice the measured
+/// profile 2.5 %, hoop +20.5 %, pointwise 12.4 %, centre 2.4 %, RMS 2.5 % at dx = 1 mm; and it
+/// is measurably worse than the total-Lagrangian solver (its hoop error is positive, not a
+/// few per cent low).
 #[test]
 fn radial_drying_with_the_seeds_formulation() {
     let e = radial_drying(1.0, MechanicsSolverKind::DynamicRelaxation);
-    assert!(e.profile < 0.10 && e.rms < 0.06, "{e:?}");
-    assert!(e.surface_hoop.abs() < 0.30, "{e:?}");
+    let b = Bounds { profile: 0.05, surface_hoop: 0.41, pointwise_deep: 0.249, centre: 0.049, rms: 0.05 };
+    assert_within(&e, &b, "dynamic relaxation, dx = 1 mm");
+    assert!(e.surface_hoop > 0.10, "{e:?}");
 }

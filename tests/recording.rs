@@ -85,7 +85,7 @@ import json
 import rerun.experimental as rrx
 store = rrx.RrdReader({path:?}).stream().collect()
 schema = store.schema()
-cols = [str(c) for c in schema]
+cols = [str(c).split("\n")[0] for c in schema]
 stats = store.reader(index="sim_time", contents="/stats/**").to_pandas()
 log = store.reader(index="step", contents="/log").to_pandas()
 texts = [str(v) for c in log.columns if "Text" in c or "text" in c for v in log[c].dropna()]
@@ -98,9 +98,18 @@ print(json.dumps({{"paths": schema.entity_paths(), "cols": cols, "stats_rows": l
     for p in ["/sim/particles", "/sim/aggregates", "/sim/phase_map", "/stats/mean_humidity", "/log"] {
         assert!(paths.iter().any(|x| x == p), "missing {p} in {paths:?}");
     }
-    let cols = v["cols"].to_string();
-    for c in ["humidity", "phase", "step", "sim_time"] {
-        assert!(cols.contains(c), "missing column {c}");
+    // Each column by its exact name: entity path and component (or the timeline's index).
+    let cols: Vec<String> = serde_json::from_value(v["cols"].clone()).unwrap();
+    for c in [
+        "Index(timeline:step)",
+        "Index(timeline:sim_time)",
+        "Column name: /sim/particles:humidity",
+        "Column name: /sim/particles:phase",
+        "Column name: /sim/particles:Points2D:positions",
+        "Column name: /stats/mean_humidity:Scalars:scalars",
+        "Column name: /log:TextLog:text",
+    ] {
+        assert!(cols.iter().any(|x| x == c), "missing column `{c}` in {cols:?}");
     }
     assert!(v["stats_rows"].as_u64().unwrap() >= 2);
     let log = v["log"].to_string();

@@ -229,6 +229,14 @@ fn wide_vectors() -> bool {
 }
 
 impl LatticeStencil {
+    /// Chooses the sweeps' path: 256-bit vectors where the CPU has them (`true`, the default)
+    /// or the scalar code (`false`, which every machine runs; the tests hold one to the other).
+    /// Returns whether the vector path is in use.
+    pub(super) fn set_vectors(&mut self, on: bool) -> bool {
+        self.wide = on && wide_vectors();
+        self.wide
+    }
+
     /// Runs `f` compiled for 256-bit vectors where this CPU has them (AVX2, checked when the
     /// stencil was built): `f` and the `#[inline(always)]` row sweeps and tails it calls are
     /// inlined into a function compiled with AVX2, so their loops vectorise four cells wide.

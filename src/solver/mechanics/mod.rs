@@ -343,6 +343,13 @@ impl Mechanics {
         self.model.tl.use_lattice = on;
     }
 
+    /// Whether the lattice stencil's sweeps run in 256-bit vectors (the default where the CPU
+    /// has AVX2) or in scalar code, which gives the same numbers; returns whether vectors are in
+    /// use. Tests run both paths on every machine.
+    pub fn set_vector_sweeps(&mut self, on: bool) -> bool {
+        self.model.tl.set_vectors(on)
+    }
+
     /// Whether the lattice stencil is in use.
     pub fn lattice_operator(&self) -> bool {
         self.model.tl.use_lattice && self.model.tl.has_lattice()
@@ -519,6 +526,37 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The scalar path of the lattice sweeps gives the vector path's forces to the bit, intact
+    /// and with failures (on a CPU without AVX2 both runs take the scalar path).
+    #[test]
+    fn scalar_sweeps_match_the_vector_sweeps() {
+        let mut m = disk(0.5e-3, 1.3);
+        let humidity: Vec<f64> = (0..m.len()).map(|i| 1.0 - 0.3 * (i as f64 * 0.01).sin().abs()).collect();
+        m.set_humidity(&humidity, 1.0);
+        let n = m.len();
+        let u: Vec<[f64; 2]> =
+            (0..n).map(|i| [1e-6 * (i as f64 * 0.37).sin(), 1e-6 * (i as f64 * 0.91).cos()]).collect();
+        for stage in 0..2 {
+            if stage == 1 {
+                let crack: Vec<usize> =
+                    (0..n).filter(|&i| m.model.topo.pos[i][1].abs() < 0.3e-3 || i % 17 == 0).collect();
+                m.fail(&crack);
+            }
+            for terms in [Terms::WithShrinkage, Terms::Stiffness, Terms::HourglassOnly] {
+                let mut forces = [vec![[0.0; 2]; n], vec![[0.0; 2]; n]];
+                let mut wide = [false; 2];
+                for (k, on) in [true, false].into_iter().enumerate() {
+                    wide[k] = m.set_vector_sweeps(on);
+                    m.model.tl.apply(&m.model.topo, &m.model.mat, &u, terms, &mut forces[k]);
+                }
+                println!("stage {stage} {terms:?}: vector path {} against scalar {}", wide[0], wide[1]);
+                assert!(!wide[1], "the scalar path was not chosen");
+                assert_eq!(forces[0], forces[1], "stage {stage} {terms:?}: the paths differ");
+            }
+        }
+        m.set_vector_sweeps(true);
     }
 
     /// After failures the operator is rebuilt only around them; the result must be what a

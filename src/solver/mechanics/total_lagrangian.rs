@@ -176,6 +176,12 @@ impl TotalLagrangian {
         self.lattice.is_some()
     }
 
+    /// Chooses the lattice sweeps' vector or scalar path (see [`LatticeStencil::set_vectors`]);
+    /// returns whether vectors are in use.
+    pub(super) fn set_vectors(&mut self, on: bool) -> bool {
+        self.lattice.as_mut().is_some_and(|g| g.stencil.set_vectors(on))
+    }
+
     /// Recomputes the operator after failures (`intact` false for failed particles). With
     /// `around`, only the pairs and particles within one support of those particles change.
     pub(super) fn rebuild(&mut self, topo: &Topology, intact: &[bool], around: Option<&[usize]>) {
