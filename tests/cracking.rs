@@ -79,3 +79,34 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
     assert!(near_surface * 2 > failed.len(), "only {near_surface} of {} failures near the surface", failed.len());
     assert!(dominant.iter().any(|c| c.touches_itz), "no dominant crack touches an ITZ");
 }
+
+/// A metric's regression band: mean ± 3 standard deviations across seeds.
+struct Band {
+    name: &'static str,
+    mean: f64,
+    sd: f64,
+}
+
+impl Band {
+    fn check(&self, value: f64) {
+        let (lo, hi) = (self.mean - 3.0 * self.sd, self.mean + 3.0 * self.sd);
+        println!("{}: {value:.4} (band {lo:.4} to {hi:.4})", self.name);
+        assert!((lo..=hi).contains(&value), "{} = {value} left its band [{lo}, {hi}]", self.name);
+    }
+}
+
+/// D1's crack metrics at dx = 1 mm stay within the spread the random structure gives them.
+/// The bands were measured once over seeds 1–6 (`workbench --preset D1 --set geometry.dx_mm=1
+/// --set seed=K --summary …`, the final step of each): failed fraction 0.1279 ± 0.0119, cracks
+/// 38.0 ± 3.1, length 964 ± 98 mm, dominant 10.67 ± 0.82. A change of the fracture model will
+/// move them (issue 13): re-measure the bands then, keep the mechanism.
+#[test]
+fn d1_crack_metrics_at_1_mm_stay_in_their_seed_bands() {
+    let mut sim = Simulation::new(common::config("D1", &["geometry.dx_mm=1"])).unwrap();
+    while sim.step().unwrap().is_some() {}
+    let m = sim.metrics();
+    Band { name: "failed fraction", mean: 0.127873, sd: 0.0118831 }.check(m.failed_fraction.unwrap());
+    Band { name: "crack count", mean: 38.0, sd: 3.09839 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 964.36, sd: 97.8537 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 10.6667, sd: 0.816497 }.check(m.dominant_cracks.unwrap() as f64);
+}

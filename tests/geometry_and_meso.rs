@@ -43,7 +43,10 @@ fn all_sixteen_schemes_reach_their_aggregate_fraction() {
             m.attempts,
             started.elapsed()
         );
-        assert!((m.area_fraction - config.meso.pa).abs() <= 0.005, "{name}: area fraction {}", m.area_fraction);
+        // The README: every scheme within 0.05 % of its Pa (shrink-to-fill lands on it; the
+        // placement it replaced overshot by up to one aggregate, several per cent).
+        let relative = (m.area_fraction - config.meso.pa).abs() / config.meso.pa;
+        assert!(relative <= 5e-4, "{name}: area fraction {} is {:.3} % off Pa", m.area_fraction, relative * 100.0);
         assert!((aggregate - config.meso.pa).abs() <= 0.02, "{name}: particle fraction {aggregate}");
         check_structure(&m, &config.meso, config.radius_m);
     }
