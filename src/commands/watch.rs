@@ -219,6 +219,8 @@ fn log_error_to_viewer(url: &str, name: &str, text: &str) {
         return;
     };
     rec.set_sinks((rerun::sink::GrpcSink::new(uri),));
+    // As for the runs: the name is a recording property, or the viewer lists `<unknown>`.
+    rec.send_recording_name(name).ok();
     rec.log("/log", &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::ERROR)).ok();
     rec.flush_with_timeout(Duration::from_secs(2)).ok();
 }
