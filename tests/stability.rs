@@ -14,6 +14,23 @@ use workbench::solver::Simulation;
 
 const COARSE: &str = "geometry.dx_mm=1";
 
+/// What a hard case did, as the README's table gives it (measured with `cargo test --release
+/// --test stability -- --nocapture`): equilibria, failed particles, largest displacement.
+/// Held within a factor of two of those figures, so that a change of the mechanics shows here
+/// even while every invariant still holds. The fracture model of issue 13 will move them:
+/// re-measure then.
+fn holds(c: &common::RunChecks, equilibria: u64, failed: usize, displacement_um: f64) {
+    let within = |got: f64, want: f64| got >= 0.5 * want && got <= 2.0 * want;
+    assert!(within(c.solves as f64, equilibria as f64), "{} equilibria, measured {equilibria}", c.solves);
+    if failed == 0 {
+        assert_eq!(c.failed, 0);
+    } else {
+        assert!(within(c.failed as f64, failed as f64), "{} failed, measured {failed}", c.failed);
+    }
+    let um = c.largest_displacement_m * 1e6;
+    assert!(um <= 2.0 * displacement_um, "largest displacement {um:.2} µm, measured {displacement_um} µm");
+}
+
 fn hard(preset: &str, sets: &[&str]) -> common::RunChecks {
     let label = format!("{preset} {}", sets.join(" "));
     common::run_checked(common::config(preset, sets), &label, false, 0.0).1
@@ -23,37 +40,40 @@ fn hard(preset: &str, sets: &[&str]) -> common::RunChecks {
 fn very_high_shrinkage() {
     let c = hard("baseline", &[COARSE, "drying.alpha=1e-3"]);
     assert!(c.failed > 0);
+    holds(&c, 763, 2397, 19.15);
 }
 
 #[test]
 fn high_shrinkage_c4() {
-    hard("C4", &[COARSE]);
+    holds(&hard("C4", &[COARSE]), 598, 1710, 7.85);
 }
 
 #[test]
 fn large_aggregates_b4_at_forty_percent() {
-    hard("B4", &[COARSE, "aggregates.pa=0.4"]);
+    holds(&hard("B4", &[COARSE, "aggregates.pa=0.4"]), 431, 1188, 3.58);
 }
 
 #[test]
 fn soft_itz_against_stiff_aggregate() {
     // 72 GPa aggregate against a 5 GPa ITZ: a stiffness contrast of 14.
-    hard("baseline", &[COARSE, "materials.itz.e_gpa=5", "materials.aggregate.e_gpa=72"]);
+    holds(&hard("baseline", &[COARSE, "materials.itz.e_gpa=5", "materials.aggregate.e_gpa=72"]), 263, 481, 4.52);
 }
 
 #[test]
 fn coarse_and_fine_spacing() {
-    hard("baseline", &["geometry.dx_mm=2"]);
+    holds(&hard("baseline", &["geometry.dx_mm=2"]), 275, 494, 4.21);
     // 125,629 particles, the first day (the steepest gradients), with the shrinkage stress but
     // not the failure rounds: with cracking the first six hours alone take ~400 equilibria and
     // seven minutes here (measured, stable; see the README's scaling table).
-    hard("baseline", &["geometry.dx_mm=0.25", "drying.t_end_days=1", "effects=[\"diffusion\", \"shrinkage\"]"]);
+    let fine =
+        hard("baseline", &["geometry.dx_mm=0.25", "drying.t_end_days=1", "effects=[\"diffusion\", \"shrinkage\"]"]);
+    holds(&fine, 53, 0, 1.45);
 }
 
 #[test]
 fn wide_kernel() {
     // h = 2 dx: the mechanics' coarse blocks must widen with the kernel's reach.
-    hard("baseline", &[COARSE, "geometry.h_over_dx=2.0", "drying.t_end_days=7"]);
+    holds(&hard("baseline", &[COARSE, "geometry.h_over_dx=2.0", "drying.t_end_days=7"]), 333, 1065, 2.50);
 }
 
 /// Dh = 10⁻⁸ m²/s (25 times the baseline): the disk dries in days.
@@ -69,11 +89,16 @@ fn fast_diffusion_explicit_at_0_9_of_the_bound() {
     assert!((probe.time_s() - 0.9 * bound).abs() < 1e-9 * bound, "the explicit step is not 0.9 of the bound");
     let c = common::run_checked(config, "Dh 1e-8 explicit", false, 0.0).1;
     assert!(c.steps > 100);
+    holds(&c, 766, 523, 4.97);
 }
 
 #[test]
 fn fast_diffusion_implicit_at_one_day_steps() {
-    hard("baseline", &[COARSE, "drying.dh_m2_per_s=1e-8", "numerics.dt_s=86400", "numerics.integrator=implicit_euler"]);
+    let c = hard(
+        "baseline",
+        &[COARSE, "drying.dh_m2_per_s=1e-8", "numerics.dt_s=86400", "numerics.integrator=implicit_euler"],
+    );
+    holds(&c, 211, 1062, 4.78);
 }
 
 /// Crank–Nicolson at the same one-day steps (D·Δt/R² = 0.35) is stable but not monotone: its
@@ -127,6 +152,7 @@ fn ten_thousand_steps() {
     // One-minute steps for a week: 10,080 steps.
     let c = hard("baseline", &["geometry.dx_mm=2", "numerics.dt_s=60", "drying.t_end_days=7"]);
     assert!(c.steps >= 10_000, "{} steps", c.steps);
+    holds(&c, 671, 321, 2.61);
 }
 
 /// A disk in which a third of the particles have failed (every third, so the rest is cut into
@@ -167,10 +193,12 @@ fn a_third_of_the_disk_failed() {
 #[test]
 fn seeds_formulation_on_large_aggregates() {
     let label = "B4 dynamic relaxation";
-    common::run_checked(
+    let c = common::run_checked(
         common::config("B4", &["geometry.dx_mm=2", "mechanics.solver=dynamic_relaxation"]),
         label,
         true,
         0.0,
-    );
+    )
+    .1;
+    holds(&c, 266, 503, 4.46);
 }
