@@ -8,7 +8,8 @@ mod common;
 use std::path::Path;
 
 use workbench::solver::verification::exact::{DiskDrying, RadialStress};
-use workbench::solver::verification::{polar_stress, stress_errors};
+use workbench::solver::verification::{polar_stress, radial_drying_exact, stress_errors};
+use workbench::solver::Simulation;
 
 /// D2's diffusivity for 1.447 days: D t / R² = 0.02.
 const SETS: [&str; 5] = [
@@ -31,11 +32,9 @@ fn args() -> Vec<String> {
 
 /// The exact radial-drying stress of the scene's mortar disk at τ.
 fn exact() -> RadialStress {
-    let c = common::config("D2", &SETS);
-    let h = DiskDrying::new(c.h0, c.h_boundary, 1e-3);
-    let m = c.materials.mortar;
-    let (r, alpha, h0) = (c.radius_m, c.alpha, c.h0);
-    RadialStress::new(r, m.youngs_modulus_pa, m.poisson_ratio, |x| -alpha * (h0 - h.humidity(x / r, TAU)))
+    let sim = Simulation::new(common::config("D2", &SETS)).unwrap();
+    let c = sim.config();
+    radial_drying_exact(&sim, &DiskDrying::new(c.h0, c.h_boundary, 1e-3), TAU)
 }
 
 /// Checks points (position in mm, stress in MPa) read from an output against the exact solution.

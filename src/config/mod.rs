@@ -201,11 +201,7 @@ impl Preset {
 
     /// Every key with its resolved value, by dotted path (the summary's `parameters`).
     pub fn values(&self) -> BTreeMap<String, Value> {
-        let mut leaves = Vec::new();
-        if let Ok(Value::Table(t)) = Value::try_from(&self.scene) {
-            validate::flatten("", &t, &mut leaves);
-        }
-        leaves.into_iter().collect()
+        self.scene.values()
     }
 
     /// The resolved parameters as TOML text, sections in order (for the recording's log).
@@ -327,8 +323,7 @@ pub fn explain_setup_error(error: &SetupError) -> String {
 
 /// Every key with its allowed values, default and meaning, for `workbench keys`.
 pub fn key_table() -> Vec<KeyRow> {
-    let defaults =
-        Preset { name: String::new(), files: Vec::new(), scene: Scene::default(), overrides: Vec::new() }.values();
+    let defaults = Scene::default().values();
     keys::KEYS
         .iter()
         .map(|k| KeyRow {
@@ -391,8 +386,7 @@ mod tests {
     /// the defaults has a line in `KEYS`, and every line not marked optional is a field.
     #[test]
     fn key_table_matches_the_schema() {
-        let defaults =
-            Preset { name: String::new(), files: Vec::new(), scene: Scene::default(), overrides: Vec::new() }.values();
+        let defaults = Scene::default().values();
         for path in defaults.keys() {
             assert!(keys::find(path).is_some(), "field {path} has no line in KEYS");
         }

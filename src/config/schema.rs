@@ -32,6 +32,17 @@ pub struct Scene {
     pub cracks: Cracks,
 }
 
+impl Scene {
+    /// Every key with its value, by dotted path (optional keys that are unset left out).
+    pub fn values(&self) -> std::collections::BTreeMap<String, toml::Value> {
+        let mut leaves = Vec::new();
+        if let Ok(toml::Value::Table(t)) = toml::Value::try_from(self) {
+            super::validate::flatten("", &t, &mut leaves);
+        }
+        leaves.into_iter().collect()
+    }
+}
+
 impl Default for Scene {
     fn default() -> Self {
         Scene {

@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use rerun::blueprint::{
     BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextLogView, TimeSeriesView, Vertical,
 };
-use rerun::external::re_log_types::{EntityPath, LogMsg};
+use rerun::external::re_log_types::{BlueprintActivationCommand, EntityPath, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
 use rerun::external::re_sdk_types::datatypes::{Range1D, Range2D};
 use rerun::{RecordingStream, RecordingStreamBuilder};
@@ -32,10 +32,11 @@ pub struct Layout {
 struct Plot {
     title: &'static str,
     series: &'static [&'static str],
-    /// Shown only with stresses (`Some(true)`), only with cracks (`Some(false)`), or always.
+    /// Which scenes show it.
     needs: Needs,
 }
 
+/// The effect a plot's series need.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Needs {
     Always,
@@ -65,9 +66,23 @@ fn spatial(name: &str, contents: &[&str]) -> (ContainerLike, EntityPath) {
     (view, path)
 }
 
-/// The layout as blueprint messages, with the visual bounds of every 2D view, ready for
-/// [`RecordingStream::send_blueprint`].
-fn messages(layout: Layout) -> Result<(Vec<LogMsg>, LogMsg)> {
+/// The default layout as blueprint messages, built once per recording and sent to each of its
+/// streams.
+pub struct DefaultBlueprint {
+    msgs: Vec<LogMsg>,
+    activation: BlueprintActivationCommand,
+}
+
+impl DefaultBlueprint {
+    /// Sends the layout to `rec` (as the default blueprint, not forced on a viewer that has
+    /// one of its own).
+    pub fn send(&self, rec: &RecordingStream) {
+        rec.send_blueprint(self.msgs.clone(), self.activation.clone());
+    }
+}
+
+/// The layout as blueprint messages, with the visual bounds of every 2D view.
+pub fn build(layout: Layout) -> Result<DefaultBlueprint> {
     let mut bounded = Vec::new();
     let mut add = |name: &str, contents: &[&str]| {
         let (view, path) = spatial(name, contents);
@@ -110,7 +125,7 @@ fn messages(layout: Layout) -> Result<(Vec<LogMsg>, LogMsg)> {
     let mut blueprint_id = None;
     for msg in storage.take() {
         match msg {
-            LogMsg::BlueprintActivationCommand(_) => activation = Some(msg),
+            LogMsg::BlueprintActivationCommand(command) => activation = Some(command),
             LogMsg::SetStoreInfo(ref info) if info.info.store_id.is_blueprint() => {
                 blueprint_id = Some(info.info.store_id.clone());
                 msgs.push(msg);
@@ -134,14 +149,5 @@ fn messages(layout: Layout) -> Result<(Vec<LogMsg>, LogMsg)> {
         extra.log(path.join(&EntityPath::from_single_string("VisualBounds2D")), &bounds)?;
     }
     msgs.extend(extra_storage.take().into_iter().filter(|m| !matches!(m, LogMsg::SetStoreInfo(_))));
-    Ok((msgs, activation))
-}
-
-/// Sends the default layout to `rec` (as the default blueprint, not forced on a viewer that
-/// has one of its own).
-pub fn send(rec: &RecordingStream, layout: Layout) -> Result<()> {
-    let (msgs, activation) = messages(layout)?;
-    let LogMsg::BlueprintActivationCommand(command) = activation else { unreachable!("matched above") };
-    rec.send_blueprint(msgs, command);
-    Ok(())
+    Ok(DefaultBlueprint { msgs, activation })
 }

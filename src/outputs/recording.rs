@@ -231,12 +231,13 @@ impl Observer for RerunObserver {
             with_cracks: config.effects.contains(Effect::Cracking),
             half_extent_mm: (p.radius + p.dx) * MM_PER_M,
         };
+        let layout = blueprint::build(layout)?;
         for r in rec.each() {
             // Wall-clock timestamps would make two runs of one preset differ byte for byte.
             r.set_log_time_enabled(false);
             // The name the viewer lists the recording under (the preset, or the watch run).
             r.send_recording_name(name.clone())?;
-            blueprint::send(r, layout)?;
+            layout.send(r);
         }
         // Log lines before the first step belong to step 0; without a time they would be
         // static, and each static line would replace the one before.
