@@ -25,6 +25,22 @@ import json, sys
 old, new, name = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
 for doc in (old, new):
     doc.pop("timing")  # wall times differ from run to run
+# Keys the new build adds (new metrics, new preset keys) are listed, not compared: the question
+# is whether what both builds report is the same.
+def common(a, b, where, added):
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in set(b) - set(a):
+            added.add(f"{where}.{k}".lstrip("."))
+            b.pop(k)
+        for k in set(a) & set(b):
+            common(a[k], b[k], f"{where}.{k}", added)
+    elif isinstance(a, list) and isinstance(b, list):
+        for x, y in zip(a, b):
+            common(x, y, f"{where}[]", added)
+added = set()
+common(old, new, "", added)
+if added:
+    print(f"{name}: keys only the new build writes (not compared): {', '.join(sorted(added))}")
 diff = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
 if diff:
     for k in diff:

@@ -5,12 +5,17 @@
 #   cracking  — D1 with all effects over its first 72 minutes (the whole 28 days at 0.25 mm would
 #               take hours here; the first steps hold the most failure rounds per step).
 # Writes recordings/scaling/scaling.csv and prints it with the fitted exponents b of
-# wall ≈ a·N^b. Usage: scripts/scaling.sh [dx ...]
+# wall ≈ a·N^b. Usage: scripts/scaling.sh [dx ...]; WORKBENCH_BIN=path uses that binary instead
+# of building one (`cargo build --release` without dev-dependencies rebuilds the dependencies in
+# a target directory that `cargo test --release` keeps warm).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/workbench/target}"
-cargo build --release --quiet
-bin="$CARGO_TARGET_DIR/release/workbench"
+bin="${WORKBENCH_BIN:-}"
+if [[ -z "$bin" ]]; then
+  cargo build --release --quiet
+  bin="$CARGO_TARGET_DIR/release/workbench"
+fi
 out=recordings/scaling
 mkdir -p "$out"
 dxs=("${@:-1 0.5 0.25}")

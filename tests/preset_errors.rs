@@ -166,3 +166,37 @@ fn cli_reports_bad_values_and_unreachable_structures() {
         assert!(!rrd.exists(), "{args:?} left a recording");
     }
 }
+
+/// docs/model.md §7: the fracture keys' bad values name the key, the value and what is allowed.
+#[test]
+fn fracture_and_strip_errors_name_the_key_and_the_range() {
+    let err = load_with(&["materials.mortar.gf_n_per_m=0"]).unwrap_err();
+    assert!(
+        err.to_string().contains("`materials.mortar.gf_n_per_m` = 0") && err.to_string().contains("0 < value"),
+        "{err}"
+    );
+    let err = load_with(&["cracks.model=\"cohesive\""]).unwrap_err();
+    assert!(err.to_string().contains("\"strength\", \"crack_band\""), "{err}");
+    let err = load_with(&["cracks.model=\"crack_band\"", "mechanics.solver=\"dynamic_relaxation\""]).unwrap_err();
+    assert!(err.to_string().contains("cracks.model") && err.to_string().contains("total_lagrangian_cg"), "{err}");
+    let strip = |sets: &[&str]| {
+        let overrides: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
+        Preset::load(&common::presets_dir().join("strip.toml"), &overrides)
+    };
+    let err = strip(&["strip.width_mm=10.3"]).unwrap_err();
+    assert!(err.to_string().contains("strip.width_mm") && err.to_string().contains("whole number"), "{err}");
+    let err = strip(&["strip.grip_mm=30"]).unwrap_err();
+    assert!(err.to_string().contains("strip.grip_mm") && err.to_string().contains("allowed: 0 to"), "{err}");
+    let err = strip(&["aggregates.pa=0.3"]).unwrap_err();
+    assert!(err.to_string().contains("aggregates.pa") && err.to_string().contains("no aggregates"), "{err}");
+    let err = strip(&["drying.field=\"diffusion\""]).unwrap_err();
+    assert!(err.to_string().contains("drying.field") && err.to_string().contains("\"uniform\""), "{err}");
+    // A softening law that would snap back within one particle: an error naming G_f's bound.
+    let p = strip(&["materials.mortar.gf_n_per_m=0.0001"]).unwrap();
+    let err = workbench::solver::Simulation::new(p.to_config()).err().expect("snap-back is refused");
+    let text = config::explain_setup_error(&err);
+    assert!(
+        text.contains("materials.mortar.gf_n_per_m") && text.contains("snap back") && text.contains("allowed: G_f >"),
+        "{text}"
+    );
+}

@@ -8,10 +8,12 @@ use serde::de::{self, DeserializeOwned, Visitor};
 use serde::Serialize;
 use toml::Value;
 
+use super::schema::ShapeKind;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
+use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
 use crate::solver::mechanics::MechanicsSolverKind;
-use crate::solver::Effect;
+use crate::solver::{Effect, HumidityField};
 
 /// What a key accepts.
 #[derive(Clone, Copy, Debug)]
@@ -66,13 +68,20 @@ pub const KEYS: &[KeyInfo] = &[
     optional("inherits", Range::Text, "preset this one extends (a name beside it, or a path)"),
     key("effects", Range::ListOf(variant_names::<Effect>), "physics to compute (docs/model.md §8)"),
     key("seed", Range::Integer { min: 0, max: i64::MAX }, "meso-structure seed"),
+    key("geometry.shape", Range::OneOf(variant_names::<ShapeKind>), "the body: the seed's disk, or a gripped strip (docs/model.md §7.4)"),
     key("geometry.diameter_mm", real(1.0, 10_000.0, false, false), "disk diameter (mm)"),
     key("geometry.dx_mm", real(0.01, 50.0, false, false), "particle spacing (mm)"),
     key("geometry.h_over_dx", real(1.0, 3.0, false, false), "smoothing length over spacing"),
+    key("strip.length_mm", real(0.0, 10_000.0, true, false), "strip length (mm)"),
+    key("strip.width_mm", real(0.0, 10_000.0, true, false), "strip width (mm), a whole number of spacings"),
+    key("strip.grip_mm", real(0.0, 10_000.0, false, false), "gripped length beyond each end column (mm; 0: the end columns only)"),
+    key("strip.weak_zone_mm", real(0.0, 10_000.0, true, false), "half-width of the weaker zone at mid-length (mm)"),
+    key("strip.weak_strength_ratio", real(0.0, 1.0, true, false), "strength at mid-length over the full strength"),
     key("aggregates.pa", real(0.0, 1.0, false, true), "aggregate area fraction"),
     key("aggregates.d_min_mm", real(0.0, 1000.0, true, false), "smallest aggregate diameter (mm)"),
     key("aggregates.d_max_mm", real(0.0, 1000.0, true, false), "largest aggregate diameter (mm)"),
     key("aggregates.max_attempts", Range::Integer { min: 1, max: 1_000_000_000 }, "placement attempts before giving up"),
+    key("drying.field", Range::OneOf(variant_names::<HumidityField>), "humidity: diffusion, or uniform and falling linearly in time"),
     key("drying.h0", real(0.0, 1.0, true, false), "initial relative humidity"),
     key("drying.h_boundary", real(0.0, 1.0, false, false), "boundary relative humidity"),
     key("drying.t_end_days", real(0.0, 36_500.0, true, false), "drying time (days)"),
@@ -84,11 +93,13 @@ pub const KEYS: &[KeyInfo] = &[
     key("materials.mortar.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
     key("materials.mortar.strength_mpa", real(0.0, 1000.0, true, false), "tensile strength (MPa)"),
     key("materials.mortar.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
+    key("materials.mortar.gf_n_per_m", real(0.0, 100_000.0, true, false), "fracture energy G_f of the crack band (N/m)"),
     key("materials.itz.e_gpa", real(0.0, 1000.0, true, false), "Young's modulus (GPa)"),
     key("materials.itz.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
     key("materials.itz.strength_mpa", real(0.0, 1000.0, true, false), "tensile strength (MPa)"),
     key("materials.itz.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
     key("materials.itz.diffusivity_ratio", real(0.0, 1e6, true, false), "ITZ diffusivity / Dh"),
+    key("materials.itz.gf_n_per_m", real(0.0, 100_000.0, true, false), "fracture energy G_f of the crack band (N/m)"),
     key("materials.aggregate.e_gpa", real(0.0, 1000.0, true, false), "Young's modulus (GPa)"),
     key("materials.aggregate.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
     key("materials.aggregate.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
@@ -118,6 +129,8 @@ pub const KEYS: &[KeyInfo] = &[
     key("mechanics.artificial_stress", real(0.0, 1.0, false, false), "artificial stress ε (dynamic_relaxation)"),
     key("mechanics.artificial_stress_exponent", Range::Integer { min: 1, max: 16 }, "artificial stress exponent n (dynamic_relaxation)"),
     // Failure and cracks (docs/model.md §7).
+    key("cracks.model", Range::OneOf(variant_names::<CrackModel>), "fracture law: the seed's strength or the crack band (docs/model.md §7)"),
+    key("cracks.teeth", Range::Integer { min: 2, max: 1000 }, "teeth of the crack band’s saw-tooth softening (one tooth cannot hold G_f)"),
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.dominant_length_mm", real(0.0, 1000.0, true, false), "a crack at least this long is dominant (mm)"),

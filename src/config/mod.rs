@@ -21,8 +21,9 @@ use crate::solver::materials::{Materials, PhaseMaterial};
 use crate::solver::mechanics::MechanicsOptions;
 use crate::solver::meso::{MesoConfig, MesoError};
 use crate::solver::units::{M_PER_MM, PA_PER_GPA, PA_PER_MPA, SECONDS_PER_DAY};
-use crate::solver::{Effects, SetupError, SimulationConfig, TimeStepping};
+use crate::solver::{Effects, FractureConfig, SetupError, Shape, SimulationConfig, StripConfig, TimeStepping};
 pub use schema::Scene;
+use schema::ShapeKind;
 
 /// A preset problem, always naming the key (dotted path) it concerns.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -218,19 +219,29 @@ impl Preset {
     pub fn to_config(&self) -> SimulationConfig {
         let s = &self.scene;
         let m = &s.materials;
-        let phase = |e_gpa: f64, nu: f64, strength_mpa: Option<f64>, shrinkage_ratio, diffusivity_ratio, density| {
-            PhaseMaterial {
-                youngs_modulus_pa: e_gpa * PA_PER_GPA,
-                poisson_ratio: nu,
-                tensile_strength_pa: strength_mpa.map(|v| v * PA_PER_MPA),
-                shrinkage_ratio,
-                diffusivity_ratio,
-                density_kg_m3: density,
-            }
-        };
+        let phase =
+            |e_gpa: f64, nu: f64, strength_mpa: Option<f64>, shrinkage_ratio, diffusivity_ratio, density, gf| {
+                PhaseMaterial {
+                    youngs_modulus_pa: e_gpa * PA_PER_GPA,
+                    poisson_ratio: nu,
+                    tensile_strength_pa: strength_mpa.map(|v| v * PA_PER_MPA),
+                    shrinkage_ratio,
+                    diffusivity_ratio,
+                    density_kg_m3: density,
+                    fracture_energy_n_per_m: gf,
+                }
+            };
         // Mortar is the reference phase (diffusivity Dh); aggregates neither shrink nor fail.
         let materials = Materials {
-            mortar: phase(m.mortar.e_gpa, m.mortar.nu, Some(m.mortar.strength_mpa), 1.0, 1.0, m.mortar.density_kg_m3),
+            mortar: phase(
+                m.mortar.e_gpa,
+                m.mortar.nu,
+                Some(m.mortar.strength_mpa),
+                1.0,
+                1.0,
+                m.mortar.density_kg_m3,
+                m.mortar.gf_n_per_m,
+            ),
             itz: phase(
                 m.itz.e_gpa,
                 m.itz.nu,
@@ -238,6 +249,7 @@ impl Preset {
                 1.0,
                 m.itz.diffusivity_ratio,
                 m.itz.density_kg_m3,
+                m.itz.gf_n_per_m,
             ),
             aggregate: phase(
                 m.aggregate.e_gpa,
@@ -246,12 +258,27 @@ impl Preset {
                 0.0,
                 m.aggregate.diffusivity_ratio,
                 m.aggregate.density_kg_m3,
+                0.0,
             ),
         };
         let (n, mech) = (&s.numerics, &s.mechanics);
+        let (shape, radius_m) = match s.geometry.shape {
+            ShapeKind::Disk => (Shape::Disk, 0.5 * M_PER_MM * s.geometry.diameter_mm),
+            ShapeKind::Strip => (
+                Shape::Strip(StripConfig {
+                    length_m: M_PER_MM * s.strip.length_mm,
+                    width_m: M_PER_MM * s.strip.width_mm,
+                    grip_m: M_PER_MM * s.strip.grip_mm,
+                    weak_zone_m: M_PER_MM * s.strip.weak_zone_mm,
+                    weak_strength_ratio: s.strip.weak_strength_ratio,
+                }),
+                0.5 * M_PER_MM * s.strip.length_mm,
+            ),
+        };
         SimulationConfig {
             effects: Effects::from_list(&s.effects),
-            radius_m: 0.5 * M_PER_MM * s.geometry.diameter_mm,
+            shape,
+            radius_m,
             dx_m: M_PER_MM * s.geometry.dx_mm,
             h_over_dx: s.geometry.h_over_dx,
             kernel: n.kernel,
@@ -263,6 +290,7 @@ impl Preset {
                 max_attempts: s.aggregates.max_attempts,
             },
             materials,
+            humidity_field: s.drying.field,
             h0: s.drying.h0,
             h_boundary: s.drying.h_boundary,
             t_end_s: s.drying.t_end_days * SECONDS_PER_DAY,
@@ -296,6 +324,7 @@ impl Preset {
                 artificial_stress_exponent: mech.artificial_stress_exponent as i32,
             },
             failure: FailureOptions { band: s.cracks.failure_band, max_rounds: s.cracks.max_rounds as usize },
+            fracture: FractureConfig { model: s.cracks.model, teeth: s.cracks.teeth as usize },
             dominant_crack_length_m: M_PER_MM * s.cracks.dominant_length_mm,
         }
     }
@@ -317,6 +346,7 @@ pub fn explain_setup_error(error: &SetupError) -> String {
         SetupError::Diffusion(DiffusionError::UnsupportedBoundary { .. }) => {
             format!("numerics.boundary: {error}")
         }
+        SetupError::Softening { phase, source } => format!("materials.{phase}.gf_n_per_m: {source}"),
         SetupError::Invalid(_) => format!("geometry: {error}"),
     }
 }

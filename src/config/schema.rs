@@ -5,9 +5,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
+use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
 use crate::solver::mechanics::MechanicsSolverKind;
-use crate::solver::Effect;
+use crate::solver::{Effect, HumidityField};
 
 /// A whole preset after inheritance and `--set` overrides: every key typed, defaults filled.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,6 +24,7 @@ pub struct Scene {
     /// Seed of the meso-structure's random stream.
     pub seed: u64,
     pub geometry: Geometry,
+    pub strip: Strip,
     pub aggregates: Aggregates,
     pub drying: Drying,
     pub record: Record,
@@ -51,6 +53,7 @@ impl Default for Scene {
             effects: vec![Effect::Diffusion],
             seed: 1,
             geometry: Geometry::default(),
+            strip: Strip::default(),
             aggregates: Aggregates::default(),
             drying: Drying::default(),
             record: Record::default(),
@@ -62,10 +65,21 @@ impl Default for Scene {
     }
 }
 
-/// `[geometry]`: the disk and its particle lattice (docs/model.md §1).
+/// The body of a scene (docs/model.md §1, §7.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeKind {
+    /// The seed's disk, `geometry.diameter_mm` across.
+    Disk,
+    /// A strip gripped at both ends, sized by `[strip]`.
+    Strip,
+}
+
+/// `[geometry]`: the body and its particle lattice (docs/model.md §1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Geometry {
+    pub shape: ShapeKind,
     pub diameter_mm: f64,
     pub dx_mm: f64,
     pub h_over_dx: f64,
@@ -74,7 +88,26 @@ pub struct Geometry {
 impl Default for Geometry {
     fn default() -> Self {
         // The seed's 100 mm disk at 0.5 mm spacing (31,417 particles); h = 1.3 dx assumed.
-        Geometry { diameter_mm: 100.0, dx_mm: 0.5, h_over_dx: 1.3 }
+        Geometry { shape: ShapeKind::Disk, diameter_mm: 100.0, dx_mm: 0.5, h_over_dx: 1.3 }
+    }
+}
+
+/// `[strip]`: the gripped strip of `geometry.shape = "strip"` (docs/model.md §7.4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Strip {
+    pub length_mm: f64,
+    pub width_mm: f64,
+    pub grip_mm: f64,
+    pub weak_zone_mm: f64,
+    pub weak_strength_ratio: f64,
+}
+
+impl Default for Strip {
+    fn default() -> Self {
+        // 50 × 10 mm held at its end columns; 10 % weaker at mid-length, recovering over 1 mm
+        // each side.
+        Strip { length_mm: 50.0, width_mm: 10.0, grip_mm: 0.0, weak_zone_mm: 1.0, weak_strength_ratio: 0.9 }
     }
 }
 
@@ -98,6 +131,7 @@ impl Default for Aggregates {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Drying {
+    pub field: HumidityField,
     pub h0: f64,
     pub h_boundary: f64,
     pub t_end_days: f64,
@@ -107,7 +141,14 @@ pub struct Drying {
 
 impl Default for Drying {
     fn default() -> Self {
-        Drying { h0: 1.0, h_boundary: 0.45, t_end_days: 28.0, dh_m2_per_s: 4e-10, alpha: 2e-4 }
+        Drying {
+            field: HumidityField::Diffusion,
+            h0: 1.0,
+            h_boundary: 0.45,
+            t_end_days: 28.0,
+            dh_m2_per_s: 4e-10,
+            alpha: 2e-4,
+        }
     }
 }
 
@@ -141,11 +182,13 @@ pub struct MortarKeys {
     pub nu: f64,
     pub strength_mpa: f64,
     pub density_kg_m3: f64,
+    pub gf_n_per_m: f64,
 }
 
 impl Default for MortarKeys {
     fn default() -> Self {
-        MortarKeys { e_gpa: 28.0, nu: 0.2, strength_mpa: 2.0, density_kg_m3: 2200.0 }
+        // G_f: mortar's fracture energy is 30–60 N/m; 40 N/m assumed (docs/model.md §7.1).
+        MortarKeys { e_gpa: 28.0, nu: 0.2, strength_mpa: 2.0, density_kg_m3: 2200.0, gf_n_per_m: 40.0 }
     }
 }
 
@@ -158,11 +201,20 @@ pub struct ItzKeys {
     pub strength_mpa: f64,
     pub density_kg_m3: f64,
     pub diffusivity_ratio: f64,
+    pub gf_n_per_m: f64,
 }
 
 impl Default for ItzKeys {
     fn default() -> Self {
-        ItzKeys { e_gpa: 24.0, nu: 0.2, strength_mpa: 1.0, density_kg_m3: 2100.0, diffusivity_ratio: 2.0 }
+        // G_f: 0.3–0.5 of mortar's for the weaker interface; half of it assumed (docs/model.md §7.1).
+        ItzKeys {
+            e_gpa: 24.0,
+            nu: 0.2,
+            strength_mpa: 1.0,
+            density_kg_m3: 2100.0,
+            diffusivity_ratio: 2.0,
+            gf_n_per_m: 20.0,
+        }
     }
 }
 
@@ -258,6 +310,8 @@ impl Default for MechanicsKeys {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Cracks {
+    pub model: CrackModel,
+    pub teeth: u64,
     pub failure_band: f64,
     pub max_rounds: u64,
     pub dominant_length_mm: f64,
@@ -265,6 +319,14 @@ pub struct Cracks {
 
 impl Default for Cracks {
     fn default() -> Self {
-        Cracks { failure_band: 0.05, max_rounds: 2_000, dominant_length_mm: 10.0 }
+        // The seed's strength model stays the default until the crack band's convergence
+        // table is measured (docs/model.md §7); ten teeth per softening law.
+        Cracks {
+            model: CrackModel::Strength,
+            teeth: 10,
+            failure_band: 0.05,
+            max_rounds: 2_000,
+            dominant_length_mm: 10.0,
+        }
     }
 }

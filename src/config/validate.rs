@@ -6,9 +6,12 @@ use toml::{Table, Value};
 
 use super::keys::{self, number, quoted, show, KeyInfo, Range, KEYS};
 use super::schema::Scene;
+use super::schema::ShapeKind;
 use super::PresetError;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
-use crate::solver::Effect;
+use crate::solver::fracture::CrackModel;
+use crate::solver::mechanics::MechanicsSolverKind;
+use crate::solver::{Effect, HumidityField};
 
 /// Flattens a table into dotted leaf paths (arrays are leaves).
 pub fn flatten(prefix: &str, table: &Table, out: &mut Vec<(String, Value)>) {
@@ -146,7 +149,9 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
     // Fewer than eight spacings across the disk leave no interior to speak of.
     const MIN_SPACINGS_ACROSS: f64 = 8.0;
     let dx = scene.geometry.dx_mm;
-    if dx > diameter / MIN_SPACINGS_ACROSS {
+    if scene.geometry.shape == ShapeKind::Strip {
+        check_strip(scene)?;
+    } else if dx > diameter / MIN_SPACINGS_ACROSS {
         return invalid(
             "geometry.dx_mm",
             format!(
@@ -163,6 +168,12 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             format!("= {} is above drying.h0 = {} (allowed: 0 ≤ h_boundary ≤ h0)", number(d.h_boundary), number(d.h0)),
         );
     }
+    if scene.cracks.model == CrackModel::CrackBand && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
+        return invalid(
+            "cracks.model",
+            "\"crack_band\" needs mechanics.solver = \"total_lagrangian_cg\" (its damaged pairs are defined for that operator; allowed with \"dynamic_relaxation\": \"strength\")".into(),
+        );
+    }
     let n = &scene.numerics;
     if n.dt_initial_s > n.dt_max_s {
         return invalid(
@@ -176,6 +187,60 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
     }
     if two_step && n.boundary == BoundaryTreatment::FixedSurface && n.integrator != Integrator::ExplicitEuler {
         return invalid("numerics.boundary", "\"fixed_surface\" with two_step needs numerics.integrator = \"explicit_euler\" (its truncated stencils are not symmetric, so CG cannot solve them)".into());
+    }
+    Ok(())
+}
+
+/// The strip's own rules (docs/model.md §7.4): a mortar strip with a prescribed uniform
+/// humidity, solved by CG with its grips, whose width is a whole number of spacings.
+fn check_strip(scene: &Scene) -> Result<(), PresetError> {
+    let invalid = |key: &str, message: String| Err(PresetError::Invalid { key: key.into(), message });
+    let (st, dx) = (&scene.strip, scene.geometry.dx_mm);
+    if scene.aggregates.pa > 0.0 {
+        return invalid(
+            "aggregates.pa",
+            format!(
+                "= {}: a strip holds no aggregates (allowed with geometry.shape = \"strip\": 0)",
+                number(scene.aggregates.pa)
+            ),
+        );
+    }
+    if scene.effects.contains(&Effect::Diffusion) && scene.drying.field != HumidityField::Uniform {
+        return invalid(
+            "drying.field",
+            "a strip has no drying surface model (allowed with geometry.shape = \"strip\": \"uniform\")".into(),
+        );
+    }
+    if scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
+        return invalid(
+            "mechanics.solver",
+            "the strip's grips are held by the CG solver only (allowed with geometry.shape = \"strip\": \"total_lagrangian_cg\")".into(),
+        );
+    }
+    // A few rows across, so that the strip has an interior; the width a whole number of rows.
+    const MIN_ROWS: f64 = 4.0;
+    let rows = st.width_mm / dx;
+    if (rows - rows.round()).abs() > 1e-6 * rows || rows.round() < MIN_ROWS {
+        return invalid(
+            "strip.width_mm",
+            format!(
+                "= {} is not a whole number of at least {MIN_ROWS} spacings of geometry.dx_mm = {} (allowed: {} × k, k ≥ {MIN_ROWS})",
+                number(st.width_mm),
+                number(dx),
+                number(dx)
+            ),
+        );
+    }
+    let room = 0.5 * st.length_mm - st.weak_zone_mm - 2.0 * dx;
+    if st.grip_mm > room {
+        return invalid(
+            "strip.grip_mm",
+            format!(
+                "= {} leaves no free length (allowed: 0 to strip.length_mm/2 − strip.weak_zone_mm − 2·geometry.dx_mm = {})",
+                number(st.grip_mm),
+                number(room)
+            ),
+        );
     }
     Ok(())
 }

@@ -47,7 +47,12 @@ enum Needs {
 /// The plots, one per unit, so that no series is flattened by another's scale.
 const PLOTS: &[Plot] = &[
     Plot { title: "Humidity (fraction)", series: &["/stats/mean_humidity"], needs: Needs::Always },
-    Plot { title: "Failed fraction", series: &["/stats/failed_fraction"], needs: Needs::Cracks },
+    Plot {
+        title: "Failed and damaged fraction",
+        series: &["/stats/failed_fraction", "/stats/damaged_fraction"],
+        needs: Needs::Cracks,
+    },
+    Plot { title: "Dissipated energy (J/m)", series: &["/stats/dissipated_energy_j_per_m"], needs: Needs::Cracks },
     Plot { title: "Cracks (count)", series: &["/stats/crack_count", "/stats/dominant_cracks"], needs: Needs::Cracks },
     Plot { title: "Crack length (mm)", series: &["/stats/crack_length_mm"], needs: Needs::Cracks },
     Plot { title: "Max principal stress (MPa)", series: &["/stats/max_principal_stress_mpa"], needs: Needs::Stress },

@@ -362,6 +362,8 @@ impl Observer for RerunObserver {
         }
         for (path, value) in [
             ("/stats/failed_fraction", metrics.failed_fraction),
+            ("/stats/damaged_fraction", metrics.damaged_fraction),
+            ("/stats/dissipated_energy_j_per_m", metrics.dissipated_energy_j_per_m),
             ("/stats/crack_count", metrics.crack_count.map(|c| c as f64)),
             ("/stats/crack_length_mm", metrics.crack_length_mm),
             ("/stats/dominant_cracks", metrics.dominant_cracks.map(|c| c as f64)),

@@ -28,6 +28,10 @@ pub struct SummaryStep {
     pub dominant_cracks: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_principal_stress_mpa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damaged_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dissipated_energy_j_per_m: Option<f64>,
     /// Equilibria of the step, their iterations, and the worst relative residual.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub equilibria: Option<usize>,
@@ -48,6 +52,8 @@ impl From<&StepMetrics> for SummaryStep {
             crack_length_mm: m.crack_length_mm,
             dominant_cracks: m.dominant_cracks,
             max_principal_stress_mpa: m.max_principal_stress_mpa,
+            damaged_fraction: m.damaged_fraction,
+            dissipated_energy_j_per_m: m.dissipated_energy_j_per_m,
             equilibria: m.equilibria,
             mechanics_iterations: m.mechanics_iterations,
             worst_residual: m.worst_residual,

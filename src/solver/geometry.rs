@@ -52,6 +52,26 @@ impl ParticleSet {
         ParticleSet { x, y, n_real, dx, radius, ring_thickness }
     }
 
+    /// The lattice strip of docs/model.md §7.4: particles at (i·dx, (j + ½)·dx − W/2) with
+    /// |x| ≤ L/2 and 0 ≤ j < W/dx, so that a column stands at mid-length and a cut across the
+    /// strip is W long whatever dx is. `width` must be a whole number of spacings. No boundary
+    /// particles (the strip's humidity is prescribed). `radius` is the scene's reach from its
+    /// centre, L/2.
+    pub fn lattice_strip(length: f64, width: f64, dx: f64) -> Self {
+        let rows = (width / dx).round() as i64;
+        let half_columns = ((0.5 * length / dx) * (1.0 + 1e-12)).floor() as i64;
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        for j in 0..rows {
+            for i in -half_columns..=half_columns {
+                x.push(i as f64 * dx);
+                y.push((j as f64 + 0.5) * dx - 0.5 * width);
+            }
+        }
+        let n_real = x.len();
+        ParticleSet { x, y, n_real, dx, radius: 0.5 * length, ring_thickness: 0.0 }
+    }
+
     /// Total particle count, real and boundary.
     pub fn len(&self) -> usize {
         self.x.len()
@@ -91,6 +111,19 @@ mod tests {
         for (r, n) in [(1, 5), (2, 13), (3, 29), (4, 49), (5, 81)] {
             let p = ParticleSet::lattice_disk(r as f64 * 0.1, 0.1, 0.0);
             assert_eq!(p.n_real, n, "r = {r}");
+        }
+    }
+
+    #[test]
+    fn the_strip_has_a_middle_column_and_its_width_in_rows() {
+        for dx in [1e-3, 0.5e-3, 0.25e-3] {
+            let p = ParticleSet::lattice_strip(0.05, 0.01, dx);
+            let rows = (0.01 / dx).round() as usize;
+            assert_eq!(p.n_real % rows, 0);
+            assert_eq!(p.x.iter().filter(|&&x| x == 0.0).count(), rows, "dx {dx}");
+            let top = p.y.iter().cloned().fold(f64::MIN, f64::max);
+            assert!((top + 0.5 * dx - 0.005).abs() < 1e-12, "dx {dx}: top row at {top}");
+            assert!(p.x.iter().all(|x| x.abs() <= 0.025 + 1e-12));
         }
     }
 

@@ -19,6 +19,9 @@ pub struct PhaseMaterial {
     pub diffusivity_ratio: f64,
     /// Density (kg/m³).
     pub density_kg_m3: f64,
+    /// Fracture energy G_f (N/m = J/m²) of the crack-band model (docs/model.md §7); unused by
+    /// a phase that never fails.
+    pub fracture_energy_n_per_m: f64,
 }
 
 /// The three phases' materials.
@@ -50,6 +53,7 @@ impl Materials {
                 shrinkage_ratio: 1.0,
                 diffusivity_ratio: 1.0,
                 density_kg_m3: 2200.0,
+                fracture_energy_n_per_m: 40.0,
             },
             itz: PhaseMaterial {
                 youngs_modulus_pa: 24e9,
@@ -58,6 +62,7 @@ impl Materials {
                 shrinkage_ratio: 1.0,
                 diffusivity_ratio: 2.0,
                 density_kg_m3: 2100.0,
+                fracture_energy_n_per_m: 20.0,
             },
             aggregate: PhaseMaterial {
                 youngs_modulus_pa: 72e9,
@@ -66,6 +71,7 @@ impl Materials {
                 shrinkage_ratio: 0.0,
                 diffusivity_ratio: 0.01,
                 density_kg_m3: 2650.0,
+                fracture_energy_n_per_m: 0.0,
             },
         }
     }

@@ -23,6 +23,15 @@ impl Phase {
     pub fn index(self) -> usize {
         self as usize
     }
+
+    /// The phase's name as the presets' `[materials.<name>]` tables spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Mortar => "mortar",
+            Phase::Itz => "itz",
+            Phase::Aggregate => "aggregate",
+        }
+    }
 }
 
 /// One circular aggregate (m).

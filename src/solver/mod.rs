@@ -11,6 +11,7 @@
 pub mod cracks;
 pub mod diffusion;
 pub mod failure;
+pub mod fracture;
 pub mod geometry;
 pub mod kernel;
 pub mod linalg;
@@ -28,10 +29,11 @@ use serde::{Deserialize, Serialize};
 use cracks::CrackAnalysis;
 use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport};
 use failure::FailureOptions;
+use fracture::{CrackModel, SawTooth, SawToothError};
 use geometry::ParticleSet;
 use kernel::{Kernel, KernelKind};
 use materials::Materials;
-use mechanics::{Mechanics, MechanicsOptions, SolveReport};
+use mechanics::{Mechanics, MechanicsOptions, PairRule, SolveReport};
 use meso::{MesoConfig, MesoError, MesoStructure, Phase};
 use neighbours::NeighbourList;
 
@@ -70,6 +72,55 @@ impl Effects {
     }
 }
 
+/// How the humidity of the real particles evolves (docs/model.md §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HumidityField {
+    /// Diffusion through the body and out of its surface (the seed's).
+    Diffusion,
+    /// The same humidity everywhere, falling linearly in time from h0 at t = 0 to h_b at the
+    /// end: shrinkage without a gradient, for the fracture checks of docs/model.md §7.4.
+    Uniform,
+}
+
+/// The body a scene simulates (docs/model.md §1, §7.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// The seed's disk of radius `radius_m`.
+    Disk,
+    /// A strip gripped at both ends.
+    Strip(StripConfig),
+}
+
+/// A strip along x, gripped at both ends (u_x = 0 over the grips; u_y held at one grip
+/// particle only, so that the grips do not restrain its lateral shrinkage), with a weaker zone
+/// at mid-length where its one crack forms (docs/model.md §7.4). Lengths in m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StripConfig {
+    pub length_m: f64,
+    pub width_m: f64,
+    /// Length of each gripped end beyond its end column (0: the end columns only). Gripped
+    /// particles are held (u_x = 0) and never fail: they are in the testing machine's jaws.
+    pub grip_m: f64,
+    /// Half-width of the weaker zone: the strength falls linearly from its full value at
+    /// |x| = weak_zone_m to `weak_strength_ratio` of it at x = 0.
+    pub weak_zone_m: f64,
+    pub weak_strength_ratio: f64,
+}
+
+impl StripConfig {
+    /// Whether a particle at x (m) is in a grip: the end columns, at ±`end_m`, and every
+    /// particle within `grip_m` of them.
+    pub fn grips(&self, x: f64, end_m: f64) -> bool {
+        x.abs() >= end_m - self.grip_m * (1.0 + 1e-9)
+    }
+
+    /// The strength factor at x (m).
+    pub fn strength_factor(&self, x: f64) -> f64 {
+        1.0 - (1.0 - self.weak_strength_ratio) * (1.0 - x.abs() / self.weak_zone_m).max(0.0)
+    }
+}
+
 /// How time advances. The implicit integrators take a geometric ramp of steps, small at first
 /// where the surface humidity jumps, growing to `dt_max_s`; the explicit one a fixed step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +140,8 @@ pub const EXPLICIT_SAFETY: f64 = 0.9;
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulationConfig {
     pub effects: Effects,
-    /// Disk radius R (m).
+    pub shape: Shape,
+    /// Disk radius R (m); for a strip, its half-length (the scene's reach from its centre).
     pub radius_m: f64,
     /// Lattice spacing (m).
     pub dx_m: f64,
@@ -98,6 +150,7 @@ pub struct SimulationConfig {
     pub kernel: KernelKind,
     pub meso: MesoConfig,
     pub materials: Materials,
+    pub humidity_field: HumidityField,
     /// Initial relative humidity h0.
     pub h0: f64,
     /// Boundary relative humidity h_b.
@@ -112,8 +165,17 @@ pub struct SimulationConfig {
     pub time: TimeStepping,
     pub mechanics: MechanicsOptions,
     pub failure: FailureOptions,
+    pub fracture: FractureConfig,
     /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
     pub dominant_crack_length_m: f64,
+}
+
+/// The fracture law of the cracking effect (docs/model.md §7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FractureConfig {
+    pub model: CrackModel,
+    /// Teeth of the crack band's saw-tooth.
+    pub teeth: usize,
 }
 
 /// Setup failures.
@@ -123,6 +185,8 @@ pub enum SetupError {
     Meso(#[from] MesoError),
     #[error(transparent)]
     Diffusion(#[from] DiffusionError),
+    #[error("materials.{phase}.gf_n_per_m: {source}")]
+    Softening { phase: &'static str, source: SawToothError },
     #[error("{0}")]
     Invalid(String),
 }
@@ -171,6 +235,10 @@ pub struct StepMetrics {
     pub crack_length_mm: Option<f64>,
     pub dominant_cracks: Option<usize>,
     pub max_principal_stress_mpa: Option<f64>,
+    /// Share of the real particles with any damage (s < 1), and the energy the fracture law
+    /// has dissipated so far per metre of thickness (J/m), with `cracking`.
+    pub damaged_fraction: Option<f64>,
+    pub dissipated_energy_j_per_m: Option<f64>,
     /// Equilibria solved in the step that led here, their iterations in total, and the worst
     /// relative residual among them (with `shrinkage`).
     pub equilibria: Option<usize>,
@@ -189,8 +257,20 @@ pub struct StepReport {
     /// Every equilibrium solved in this step: after the humidity change, then after each
     /// round of failures.
     pub equilibria: Vec<SolveReport>,
-    /// Particles that failed in this step.
+    /// Particles that cracked through (failed) in this step.
     pub newly_failed: usize,
+    /// What the fracture law did in this step, with `cracking`.
+    pub fracture: FractureStep,
+}
+
+/// The fracture events of one step (docs/model.md §7).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FractureStep {
+    /// Drops to the next tooth (a particle cracking through counts once per tooth).
+    pub events: usize,
+    /// The largest maximum principal stress (Pa) among the particles of the step's first
+    /// failure round, before any of them softened: the stress at which this step cracked.
+    pub first_round_peak_pa: Option<f64>,
 }
 
 /// Failed particles closer than this many spacings belong to one crack (the lattice's direct
@@ -205,6 +285,19 @@ struct CachedCracks {
     analysis: CrackAnalysis,
 }
 
+/// The saw-tooth of every phase and how far along it each particle is (docs/model.md §7).
+struct FractureState {
+    /// The distinct saw-tooth laws of the scene (one per breakable phase and strength).
+    laws: Vec<SawTooth>,
+    /// Which law each real particle follows (`None`: never fails) and its undamaged E (Pa).
+    law_of: Vec<Option<u16>>,
+    youngs_pa: Vec<f64>,
+    /// The present tooth of each real particle.
+    tooth: Vec<u16>,
+    /// Energy dissipated so far (J per m of thickness).
+    dissipated_j_per_m: f64,
+}
+
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
 pub struct Simulation {
     config: SimulationConfig,
@@ -217,8 +310,11 @@ pub struct Simulation {
     humidity: Vec<f64>,
     diffusion: Option<Diffusion>,
     mechanics: Option<Mechanics>,
-    /// Tensile strength of each real particle (`None`: never fails).
+    /// The strength of each real particle's present tooth (`None`: never fails, or cracked
+    /// through).
     strength_pa: Vec<Option<f64>>,
+    /// The fracture law's state, with `cracking`.
+    fracture: Option<FractureState>,
     /// Neighbours within `CRACK_ADJACENCY_DX`·dx, for the crack analysis.
     adjacency: Option<NeighbourList>,
     /// The crack analysis of the current step, computed on demand.
@@ -245,18 +341,22 @@ impl Simulation {
             )));
         }
         let kernel = Kernel::new(config.kernel, config.h_over_dx * config.dx_m);
-        let ring = if config.effects.contains(Effect::Diffusion) {
+        let diffuses = config.effects.contains(Effect::Diffusion) && config.humidity_field == HumidityField::Diffusion;
+        let ring = if diffuses {
             config.diffusion.boundary.ring_thickness(config.diffusion.operator, kernel.support())
         } else {
             0.0
         };
-        let particles = ParticleSet::lattice_disk(config.radius_m, config.dx_m, ring);
+        let particles = match config.shape {
+            Shape::Disk => ParticleSet::lattice_disk(config.radius_m, config.dx_m, ring),
+            Shape::Strip(s) => ParticleSet::lattice_strip(s.length_m, s.width_m, config.dx_m),
+        };
         let meso = meso::generate(&config.meso, config.radius_m)?;
         let phases = meso::assign_phases(&particles, &meso, config.dx_m);
         let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
 
         let mut humidity = vec![config.h0; particles.len()];
-        let diffusion = if config.effects.contains(Effect::Diffusion) {
+        let diffusion = if diffuses {
             let diffusivity: Vec<f64> =
                 phases.iter().map(|&p| config.dh_m2_per_s * config.materials.of(p).diffusivity_ratio).collect();
             let mut d =
@@ -281,11 +381,27 @@ impl Simulation {
             _ => config.time.dt_initial_s,
         };
 
-        let mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
+        let mut mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
             Mechanics::new(&particles, &neighbours, &kernel, &phases, &config.materials, config.alpha, config.mechanics)
         });
-        let strength_pa =
-            phases[..particles.n_real].iter().map(|&p| config.materials.of(p).tensile_strength_pa).collect();
+        if let (Shape::Strip(strip), Some(m)) = (config.shape, mechanics.as_mut()) {
+            m.set_fixed(strip_grips(&particles, &strip));
+        }
+        let fracture = if config.effects.contains(Effect::Cracking) {
+            let state = fracture_state(&config, &particles, &phases)?;
+            if config.fracture.model == CrackModel::CrackBand {
+                if let Some(m) = mechanics.as_mut() {
+                    m.set_pair_rule(PairRule::Visibility);
+                }
+            }
+            Some(state)
+        } else {
+            None
+        };
+        let strength_pa = match &fracture {
+            Some(f) => f.law_of.iter().map(|l| l.map(|l| f.laws[l as usize].strength_pa[0])).collect(),
+            None => phases[..particles.n_real].iter().map(|&p| config.materials.of(p).tensile_strength_pa).collect(),
+        };
         let adjacency = config.effects.contains(Effect::Cracking).then(|| {
             NeighbourList::build(
                 &particles.x[..particles.n_real],
@@ -305,6 +421,7 @@ impl Simulation {
             diffusion,
             mechanics,
             strength_pa,
+            fracture,
             adjacency,
             crack_cache: None,
             last_equilibria: Vec::new(),
@@ -387,12 +504,18 @@ impl Simulation {
         self.mechanics.as_ref()
     }
 
-    /// Failure flag of each real particle (1 failed), when the scene has `cracking`.
+    /// Damage d = 1 − s of each real particle (1 cracked through; the seed's model has only 0
+    /// and 1), when the scene has `cracking`.
     pub fn damage(&self) -> Option<Vec<f32>> {
         if !self.config.effects.contains(Effect::Cracking) {
             return None;
         }
-        self.mechanics.as_ref().map(|m| m.intact().iter().map(|&ok| if ok { 0.0 } else { 1.0 }).collect())
+        self.mechanics.as_ref().map(|m| m.stiffness().iter().map(|&s| (1.0 - s) as f32).collect())
+    }
+
+    /// The energy dissipated by fracture so far (J per m of thickness), with `cracking`.
+    pub fn dissipated_energy_j_per_m(&self) -> Option<f64> {
+        self.fracture.as_ref().map(|f| f.dissipated_j_per_m)
     }
 
     /// The cracks of the current state (docs/model.md §7), when the scene has `cracking`;
@@ -434,6 +557,12 @@ impl Simulation {
         let crack_count = cracks.map(|c| c.count);
         let crack_length_mm = cracks.map(|c| c.total_length_m * units::MM_PER_M);
         let dominant_cracks = cracks.map(|c| c.dominant);
+        let damaged_fraction = self
+            .fracture
+            .as_ref()
+            .and(self.mechanics.as_ref())
+            .map(|m| m.stiffness().iter().filter(|&&s| s < 1.0).count() as f64 / n_real);
+        let dissipated_energy_j_per_m = self.dissipated_energy_j_per_m();
         let h = self.humidity();
         let (lo, hi) = h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         let sum: f64 = h.iter().sum();
@@ -449,6 +578,8 @@ impl Simulation {
             crack_length_mm,
             dominant_cracks,
             max_principal_stress_mpa,
+            damaged_fraction,
+            dissipated_energy_j_per_m,
             equilibria: self.mechanics.as_ref().map(|_| self.last_equilibria.len()),
             mechanics_iterations: self
                 .mechanics
@@ -518,18 +649,31 @@ impl Simulation {
         self.time_s =
             if (target - self.time_s - dt).abs() <= 1e-9 * target.max(1.0) { target } else { self.time_s + dt };
         self.step += 1;
-        let (equilibria, newly_failed) = self.step_mechanics();
+        if self.config.humidity_field == HumidityField::Uniform && self.config.effects.contains(Effect::Diffusion) {
+            let c = &self.config;
+            let h = c.h0 + (c.h_boundary - c.h0) * (self.time_s / c.t_end_s).min(1.0);
+            self.humidity.iter_mut().for_each(|x| *x = h);
+        }
+        let (equilibria, newly_failed, fracture) = self.step_mechanics();
         if self.config.time.fixed_dt_s.is_none() && self.config.diffusion.integrator.is_implicit() {
             self.nominal_dt = (self.nominal_dt * self.config.time.dt_growth).min(self.config.time.dt_max_s);
         }
-        Ok(StepReport { step: self.step, time_s: self.time_s, diffusion: diffusion_report, equilibria, newly_failed })
+        Ok(StepReport {
+            step: self.step,
+            time_s: self.time_s,
+            diffusion: diffusion_report,
+            equilibria,
+            newly_failed,
+            fracture,
+        })
     }
 
     /// Quasi-static mechanics after a humidity change (docs/model.md §6): re-solve if the shrinkage
     /// strain moved by more than its tolerance, then, with `cracking`, fail over-stressed
     /// particles and re-solve until none fails (or the round budget is spent, a warning).
-    fn step_mechanics(&mut self) -> (Vec<SolveReport>, usize) {
-        let Some(m) = self.mechanics.as_mut() else { return (Vec::new(), 0) };
+    fn step_mechanics(&mut self) -> (Vec<SolveReport>, usize, FractureStep) {
+        let Some(m) = self.mechanics.as_mut() else { return (Vec::new(), 0, FractureStep::default()) };
+        let mut fracture_step = FractureStep::default();
         let mut reports = Vec::new();
         let t0 = Instant::now();
         let change = m.set_humidity(&self.humidity[..self.particles.n_real], self.config.h0);
@@ -560,9 +704,22 @@ impl Simulation {
             loop {
                 let t1 = Instant::now();
                 self.counts.failure_checks += 1;
-                let failing = failure::select(m.stress(), m.intact(), &self.strength_pa, &self.config.failure);
+                let mut failing = failure::select(m.stress(), m.intact(), &self.strength_pa, &self.config.failure);
+                // A softening particle that the cracks around it have cut off (it has no
+                // gradient left) can carry nothing more: it has cracked through.
+                let fracture = self.fracture.as_ref().expect("cracking builds the fracture state");
+                let released: Vec<usize> = if self.config.fracture.model == CrackModel::CrackBand {
+                    let detached = m.detached();
+                    (0..detached.len())
+                        .filter(|&i| detached[i] && fracture.tooth[i] > 0 && self.strength_pa[i].is_some())
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                failing.retain(|i| !released.contains(i));
                 self.timings.failure += t1.elapsed();
-                if failing.is_empty() {
+                let failing_count = failing.len() + released.len();
+                if failing_count == 0 {
                     if exact {
                         break;
                     }
@@ -578,15 +735,43 @@ impl Simulation {
                 if rounds == self.config.failure.max_rounds {
                     warnings.push(format!(
                         "step {step}: {} rounds of failure did not settle ({} particles still over-stressed); continuing",
-                        rounds,
-                        failing.len()
+                        rounds, failing_count
                     ));
                     break;
                 }
                 rounds += 1;
-                newly_failed += failing.len();
                 let t2 = Instant::now();
-                m.fail(&failing);
+                let fracture = self.fracture.as_mut().expect("cracking builds the fracture state");
+                let volume = self.particles.dx * self.particles.dx;
+                if rounds == 1 {
+                    let peak = failing.iter().map(|&i| mechanics::max_principal(m.stress()[i])).reduce(f64::max);
+                    fracture_step.first_round_peak_pa = peak;
+                }
+                fracture_step.events += failing_count;
+                let mut changes = Vec::with_capacity(failing_count);
+                for &i in &released {
+                    let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles soften") as usize];
+                    let k = fracture.tooth[i] as usize;
+                    fracture.dissipated_j_per_m += law.remaining_energy_density(k, fracture.youngs_pa[i]) * volume;
+                    fracture.tooth[i] = law.teeth() as u16;
+                    self.strength_pa[i] = None;
+                    changes.push((i, 0.0));
+                    newly_failed += 1;
+                }
+                for &i in &failing {
+                    let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles fail") as usize];
+                    let k = fracture.tooth[i] as usize;
+                    let youngs = fracture.youngs_pa[i];
+                    let sigma1 = mechanics::max_principal(m.stress()[i]);
+                    fracture.dissipated_j_per_m += law.drop_energy_density(k, sigma1, youngs) * volume;
+                    fracture.tooth[i] += 1;
+                    self.strength_pa[i] = law.strength_pa.get(k + 1).copied();
+                    changes.push((i, law.stiffness[k + 1]));
+                    if k + 1 == law.teeth() {
+                        newly_failed += 1;
+                    }
+                }
+                m.set_stiffness(&changes);
                 let r = if cap > 0 { m.solve_capped(cap) } else { m.solve() };
                 self.timings.mechanics += t2.elapsed();
                 exact = cap == 0 || r.converged;
@@ -602,6 +787,73 @@ impl Simulation {
         }
         self.warnings.extend(warnings);
         self.last_equilibria = reports.clone();
-        (reports, newly_failed)
+        (reports, newly_failed, fracture_step)
     }
+}
+
+/// The grips of a strip: u_x = 0 on every particle within `grip_m` of an end, u_y = 0 on the
+/// one grip particle of the left end nearest the axis (it removes the lateral translation
+/// without restraining the lateral shrinkage).
+fn strip_grips(particles: &ParticleSet, strip: &StripConfig) -> Vec<[bool; 2]> {
+    let n = particles.n_real;
+    let end = particles.x[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let gripped = |i: usize| strip.grips(particles.x[i], end);
+    let mut fixed: Vec<[bool; 2]> = (0..n).map(|i| [gripped(i), false]).collect();
+    let pin = (0..n).filter(|&i| gripped(i) && particles.x[i] < 0.0).min_by(|&a, &b| {
+        let key = |i: usize| (particles.y[i].abs(), particles.x[i]);
+        key(a).partial_cmp(&key(b)).expect("finite positions")
+    });
+    if let Some(i) = pin {
+        fixed[i][1] = true;
+    }
+    fixed
+}
+
+/// The saw-tooth laws of a scene's breakable particles: one per phase, and per strength factor
+/// of a strip's weaker zone (docs/model.md §7).
+fn fracture_state(
+    config: &SimulationConfig,
+    particles: &ParticleSet,
+    phases: &[Phase],
+) -> Result<FractureState, SetupError> {
+    let n = particles.n_real;
+    let mut keys: Vec<(Phase, u64)> = Vec::new();
+    let mut laws = Vec::new();
+    let mut law_of = Vec::with_capacity(n);
+    let end = particles.x[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..n {
+        let m = config.materials.of(phases[i]);
+        let gripped = matches!(config.shape, Shape::Strip(s) if s.grips(particles.x[i], end));
+        let (Some(ft), false) = (m.tensile_strength_pa, gripped) else {
+            law_of.push(None);
+            continue;
+        };
+        let factor = match config.shape {
+            Shape::Strip(s) => s.strength_factor(particles.x[i]),
+            Shape::Disk => 1.0,
+        };
+        let key = (phases[i], factor.to_bits());
+        let index = match keys.iter().position(|k| *k == key) {
+            Some(k) => k,
+            None => {
+                let ft = ft * factor;
+                laws.push(match config.fracture.model {
+                    CrackModel::Strength => SawTooth::strength(ft),
+                    CrackModel::CrackBand => SawTooth::linear_softening(
+                        m.youngs_modulus_pa,
+                        ft,
+                        m.fracture_energy_n_per_m,
+                        config.dx_m,
+                        config.fracture.teeth,
+                    )
+                    .map_err(|source| SetupError::Softening { phase: phases[i].name(), source })?,
+                });
+                keys.push(key);
+                keys.len() - 1
+            }
+        };
+        law_of.push(Some(index as u16));
+    }
+    let youngs_pa = phases[..n].iter().map(|&p| config.materials.of(p).youngs_modulus_pa).collect();
+    Ok(FractureState { laws, law_of, youngs_pa, tooth: vec![0; n], dissipated_j_per_m: 0.0 })
 }

@@ -83,10 +83,24 @@ impl EquilibriumSolver for ConjugateGradient {
         let zero = vec![[0.0; 2]; n];
         let mut load = vec![[0.0; 2]; n];
         tl.apply(topo, mat, &zero, Terms::WithShrinkage, &mut load);
-        let b: Vec<f64> = load.iter().flat_map(|v| [-v[0], -v[1]]).collect();
+        let mut b: Vec<f64> = load.iter().flat_map(|v| [-v[0], -v[1]]).collect();
+        // Grips: their components are held at zero, so CG works in the free components only
+        // (residual, search directions and preconditioned residual projected).
+        let fixed: Option<&[bool]> = model.fixed.as_deref().map(|f| f.as_flattened());
+        let project = |v: &mut [f64]| {
+            if let Some(f) = fixed {
+                v.par_iter_mut().zip(f.par_iter()).with_min_len(1024).for_each(|(x, &held)| {
+                    if held {
+                        *x = 0.0;
+                    }
+                });
+            }
+        };
+        project(&mut b);
         let b_norm = linalg::dot(&b, &b).sqrt();
         let mut x: Vec<f64> =
             if b_norm == 0.0 { vec![0.0; 2 * n] } else { u.iter().flat_map(|v| [v[0], v[1]]).collect() };
+        project(&mut x);
         let report = if b_norm == 0.0 {
             linalg::CgReport { iterations: 0, residual: 0.0, converged: true }
         } else {
@@ -101,8 +115,9 @@ impl EquilibriumSolver for ConjugateGradient {
                 .collect();
             let apply = |p: &[f64], out: &mut [f64]| {
                 tl.apply(topo, mat, bytemuck::cast_slice(p), Terms::Stiffness, bytemuck::cast_slice_mut(out));
+                project(out);
             };
-            let precondition = |r: &[f64], z: &mut [f64]| match coarse {
+            let precondition_free = |r: &[f64], z: &mut [f64]| match coarse {
                 Some(c) => c.precondition(&inv, bytemuck::cast_slice(r), bytemuck::cast_slice_mut(z)),
                 None => z.par_chunks_mut(2).zip(r.par_chunks(2)).zip(inv.par_iter()).with_min_len(1024).for_each(
                     |((zc, rc), m)| {
@@ -110,6 +125,10 @@ impl EquilibriumSolver for ConjugateGradient {
                         zc[1] = m[1] * rc[0] + m[2] * rc[1];
                     },
                 ),
+            };
+            let precondition = |r: &[f64], z: &mut [f64]| {
+                precondition_free(r, z);
+                project(z);
             };
             linalg::pcg_with(apply, precondition, &b, &mut x, self.tolerance * b_norm, max_iterations)
         };

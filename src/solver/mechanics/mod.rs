@@ -35,6 +35,7 @@ mod coarse;
 mod dynamic_relaxation;
 mod lattice;
 mod total_lagrangian;
+mod visibility;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -44,7 +45,18 @@ use super::kernel::Kernel;
 use super::materials::Materials as PhaseMaterials;
 use super::meso::Phase;
 use super::neighbours::NeighbourList;
-use total_lagrangian::TotalLagrangian;
+use total_lagrangian::{PairActivity, TotalLagrangian};
+use visibility::Visibility;
+
+/// Which pairs a damaged or cracked particle weakens (docs/model.md §7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PairRule {
+    /// The seed's η_ij = η_i η_j: a pair stops when one of its ends has failed.
+    Ends,
+    /// The crack band's visibility rule: a pair passes the weakest stiffness on its segment,
+    /// its ends and the particles it crosses, so a cracked particle cuts every pair through it.
+    Visibility,
+}
 
 /// Which quasi-static solver (docs/model.md §6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -145,6 +157,8 @@ struct Topology {
     pos: Vec<[f64; 2]>,
     elastic: Vec<Elastic>,
     youngs: Vec<f64>,
+    /// Undamaged Young's modulus of each particle.
+    base_youngs: Vec<f64>,
 }
 
 impl Topology {
@@ -179,14 +193,31 @@ pub(super) struct Model {
     density: Vec<f64>,
     /// η: intact (true) or failed.
     intact: Vec<bool>,
+    /// Secant stiffness factor s of each particle (1 undamaged, 0 cracked through).
+    stiffness: Vec<f64>,
+    /// The crossed particles of every pair, under [`PairRule::Visibility`].
+    visibility: Option<Visibility>,
+    /// Displacement components held at zero (grips), if any; then the body has no rigid modes
+    /// to remove.
+    fixed: Option<Vec<[bool; 2]>>,
     tl: TotalLagrangian,
     kernel: Kernel,
+}
+
+/// The pair activities of a model's current state, from its fields (so that the operator can
+/// be rebuilt while they are borrowed).
+fn activity<'a>(intact: &'a [bool], stiffness: &'a [f64], visibility: Option<&'a Visibility>) -> PairActivity<'a> {
+    let whole = stiffness.iter().all(|&s| s == 1.0);
+    PairActivity { intact, visible: visibility.map(|v| (stiffness, v)), lattice_exact: visibility.is_none() || whole }
 }
 
 impl Model {
     /// Removes the mean translation and rotation of the intact particles (the free body's
     /// rigid modes, docs/model.md §6), which the energy does not see.
     fn remove_rigid_motion(&self, u: &mut [[f64; 2]]) {
+        if self.fixed.is_some() {
+            return;
+        }
         let active: Vec<usize> = (0..self.topo.n).filter(|&i| self.intact[i]).collect();
         if active.is_empty() {
             return;
@@ -244,6 +275,10 @@ pub struct Mechanics {
     u: Vec<[f64; 2]>,
     /// The α(h0 − h) at the last solve, for the re-solve test.
     solved_strain: Vec<f64>,
+    /// The undamaged elastic constants of each particle.
+    base_elastic: Vec<Elastic>,
+    /// The present shrinkage strain α(h0 − h) of each particle.
+    shrinkage_strain: Vec<f64>,
     /// Stress [xx, yy, xy] (Pa) of the last solve.
     stress: Vec<[f64; 3]>,
 }
@@ -303,6 +338,7 @@ impl Mechanics {
             pos: (0..n).map(|i| [particles.x[i], particles.y[i]]).collect(),
             elastic: elastic.clone(),
             youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
+            base_youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
         };
         let stencil = lattice::LatticeStencil::detect(&topo);
         if let Some(st) = &stencil {
@@ -310,9 +346,12 @@ impl Mechanics {
         }
         let tl = TotalLagrangian::new(&topo, options.hourglass, stencil);
         let model = Model {
-            mat: Materials { elastic, shrinkage_stress: vec![0.0; n] },
+            mat: Materials { elastic: elastic.clone(), shrinkage_stress: vec![0.0; n] },
             density: phases[..n].iter().map(|&p| materials.of(p).density_kg_m3).collect(),
             intact: vec![true; n],
+            stiffness: vec![1.0; n],
+            visibility: None,
+            fixed: None,
             tl,
             kernel: *kernel,
             topo,
@@ -328,8 +367,35 @@ impl Mechanics {
             alpha: phases[..n].iter().map(|&p| alpha * materials.of(p).shrinkage_ratio).collect(),
             u: vec![[0.0; 2]; n],
             solved_strain: vec![0.0; n],
+            base_elastic: elastic,
+            shrinkage_strain: vec![0.0; n],
             stress: vec![[0.0; 3]; n],
         }
+    }
+
+    /// Chooses which pairs damage weakens (the seed's rule by default).
+    pub fn set_pair_rule(&mut self, rule: PairRule) {
+        let m = &mut self.model;
+        m.visibility = match rule {
+            PairRule::Ends => None,
+            PairRule::Visibility => Some(Visibility::new(&m.topo)),
+        };
+        m.tl.rebuild(&m.topo, activity(&m.intact, &m.stiffness, m.visibility.as_ref()), None);
+        self.solver.on_failure(&self.model, &[]);
+    }
+
+    /// Holds the marked displacement components at zero (grips). The body then has no rigid
+    /// motion to remove; the caller makes sure the grips remove every rigid mode.
+    pub fn set_fixed(&mut self, fixed: Vec<[bool; 2]>) {
+        assert_eq!(fixed.len(), self.model.topo.n);
+        for (u, f) in self.u.iter_mut().zip(&fixed) {
+            for a in 0..2 {
+                if f[a] {
+                    u[a] = 0.0;
+                }
+            }
+        }
+        self.model.fixed = Some(fixed);
     }
 
     pub fn options(&self) -> MechanicsOptions {
@@ -352,7 +418,7 @@ impl Mechanics {
 
     /// Whether the lattice stencil is in use.
     pub fn lattice_operator(&self) -> bool {
-        self.model.tl.use_lattice && self.model.tl.has_lattice()
+        self.model.tl.lattice_in_use()
     }
 
     /// Number of (real) particles.
@@ -398,6 +464,7 @@ impl Mechanics {
         let mat = &mut self.model.mat;
         for i in 0..self.model.topo.n {
             let strain = self.alpha[i] * (h0 - humidity[i]);
+            self.shrinkage_strain[i] = strain;
             mat.shrinkage_stress[i] = 3.0 * mat.elastic[i].bulk * strain;
             largest = largest.max((strain - self.solved_strain[i]).abs());
         }
@@ -412,12 +479,40 @@ impl Mechanics {
     /// Fails the given particles (η = 0): they and every pair touching them stop carrying
     /// load. Irreversible.
     pub fn fail(&mut self, particles: &[usize]) {
+        let changes: Vec<(usize, f64)> = particles.iter().map(|&i| (i, 0.0)).collect();
+        self.set_stiffness(&changes);
+    }
+
+    /// Sets the secant stiffness factor s ∈ [0, 1] of the given particles (damage d = 1 − s,
+    /// docs/model.md §7): their elastic constants (and so their shrinkage stress) become s times
+    /// the undamaged ones; s = 0 fails them. Damage only grows: a factor above the present one
+    /// is a caller's error.
+    pub fn set_stiffness(&mut self, changes: &[(usize, f64)]) {
         let m = &mut self.model;
-        for &i in particles {
-            m.intact[i] = false;
+        let touched: Vec<usize> = changes.iter().map(|c| c.0).collect();
+        for &(i, s) in changes {
+            debug_assert!((0.0..=m.stiffness[i]).contains(&s), "stiffness of {i} from {} to {s}", m.stiffness[i]);
+            m.stiffness[i] = s;
+            if s == 0.0 {
+                m.intact[i] = false;
+                continue;
+            }
+            let b = self.base_elastic[i];
+            let e = Elastic { lambda: s * b.lambda, mu: s * b.mu, bulk: s * b.bulk };
+            m.mat.elastic[i] = e;
+            m.topo.elastic[i] = e;
+            m.topo.youngs[i] = s * m.topo.base_youngs[i];
+            m.tl.set_moduli(i, e.lambda, e.mu);
+            // σ_s = 3Kα(h0 − h) scales with K.
+            m.mat.shrinkage_stress[i] = 3.0 * e.bulk * self.shrinkage_strain[i];
         }
-        m.tl.rebuild(&m.topo, &m.intact, Some(particles));
-        self.solver.on_failure(&self.model, particles);
+        m.tl.rebuild(&m.topo, activity(&m.intact, &m.stiffness, m.visibility.as_ref()), Some(&touched));
+        self.solver.on_failure(&self.model, &touched);
+    }
+
+    /// Secant stiffness factor of each particle (1 undamaged, 0 failed).
+    pub fn stiffness(&self) -> &[f64] {
+        &self.model.stiffness
     }
 
     /// Brings the mechanics to equilibrium with the current shrinkage stress, warm-started from
@@ -431,10 +526,7 @@ impl Mechanics {
     pub fn solve_capped(&mut self, max_iterations: usize) -> SolveReport {
         let cap = max_iterations.min(self.options.max_iterations);
         let report = self.solver.solve(&self.model, &mut self.u, &mut self.stress, cap);
-        let mat = &self.model.mat;
-        for i in 0..self.model.topo.n {
-            self.solved_strain[i] = mat.shrinkage_stress[i] / (3.0 * mat.elastic[i].bulk);
-        }
+        self.solved_strain.copy_from_slice(&self.shrinkage_strain);
         report
     }
 }
@@ -569,10 +661,58 @@ mod tests {
         m.fail(&first);
         m.fail(&second);
         let (diag, l, c) = (m.model.tl.diag.clone(), m.model.tl.l.clone(), m.model.tl.c_hg.clone());
-        m.model.tl.rebuild(&m.model.topo, &m.model.intact, None);
+        let m2 = &mut m.model;
+        m2.tl.rebuild(&m2.topo, activity(&m2.intact, &m2.stiffness, None), None);
         assert_eq!(diag, m.model.tl.diag);
         assert_eq!(l, m.model.tl.l);
         assert_eq!(c, m.model.tl.c_hg);
+    }
+
+    /// docs/model.md §7.2: a strip cut across by one column of cracked particles, held at its
+    /// ends and shrinking, carries less than 1 % of its uncut stress across the cut under the
+    /// visibility rule; under the seed's rule the pairs that reach over the column still carry
+    /// a good part of it.
+    #[test]
+    fn a_cut_one_particle_wide_carries_nothing_under_the_visibility_rule() {
+        let particles = ParticleSet::lattice_strip(0.02, 0.005, 0.5e-3);
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * 0.5e-3);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        let n = particles.n_real;
+        let end = particles.x.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let column: Vec<usize> = (0..n).filter(|&i| particles.x[i] == 0.0).collect();
+        let mut carried = Vec::new();
+        for (rule, cut) in [(PairRule::Visibility, false), (PairRule::Visibility, true), (PairRule::Ends, true)] {
+            let phases = vec![Phase::Mortar; n];
+            let mut m =
+                Mechanics::new(&particles, &neighbours, &kernel, &phases, &PhaseMaterials::paper(), 2e-4, options());
+            m.set_pair_rule(rule);
+            let mut fixed: Vec<[bool; 2]> = (0..n).map(|i| [particles.x[i].abs() >= end - 1e-12, false]).collect();
+            fixed[(0..n).find(|&i| particles.x[i] <= -end + 1e-12).unwrap()][1] = true;
+            m.set_fixed(fixed);
+            if cut {
+                m.fail(&column);
+            }
+            m.set_humidity(&vec![0.7; n], 1.0);
+            let r = m.solve();
+            assert!(r.converged, "{r:?}");
+            // σ_xx next to the cut, in the columns at ±dx.
+            let beside: Vec<usize> = (0..n).filter(|&i| (particles.x[i].abs() - 0.5e-3).abs() < 1e-9).collect();
+            let mean = beside.iter().map(|&i| m.stress()[i][0]).sum::<f64>() / beside.len() as f64;
+            carried.push(mean);
+        }
+        let (whole, visible, seed) = (carried[0], carried[1], carried[2]);
+        println!("σ_xx beside the column: uncut {whole:.4e} Pa, cut (visibility) {visible:.4e}, cut (seed's rule) {seed:.4e}");
+        assert!(whole > 1e6, "the uncut strip is loaded: {whole:.3e} Pa");
+        assert!(
+            visible.abs() < 0.01 * whole,
+            "the cut carries {:.3} % under the visibility rule",
+            100.0 * visible / whole
+        );
+        assert!(
+            seed > 0.1 * whole,
+            "the seed's rule was expected to carry over a one-wide cut: {:.3} %",
+            100.0 * seed / whole
+        );
     }
 
     #[test]

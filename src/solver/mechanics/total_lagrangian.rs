@@ -21,6 +21,7 @@
 use rayon::prelude::*;
 
 use super::lattice::{self, LatticeStencil};
+use super::visibility::Visibility;
 use super::{Materials, Terms, Topology};
 use crate::solver::linalg::CHUNK;
 
@@ -72,6 +73,31 @@ pub(super) struct TotalLagrangian {
     lattice: Option<Grid>,
     /// Whether [`Self::apply`] uses the lattice form (else the per-pair arrays).
     pub(super) use_lattice: bool,
+    /// Whether the lattice's cell masks hold every pair's activity (false once pairs carry
+    /// factors between 0 and 1 or are cut by a crack between their ends: then the per-pair
+    /// arrays are used).
+    lattice_exact: bool,
+}
+
+/// How the rebuild decides each pair's activity η_ij.
+#[derive(Clone, Copy)]
+pub(super) struct PairActivity<'a> {
+    /// η of each particle: intact or failed.
+    pub(super) intact: &'a [bool],
+    /// The crack-band model's rule (docs/model.md §7.2): η_ij = the weakest stiffness factor on
+    /// the pair's segment, ends included. `None`: the seed's η_ij = η_i η_j.
+    pub(super) visible: Option<(&'a [f64], &'a Visibility)>,
+    /// Whether the lattice masks represent the activities (no partly damaged particle and no
+    /// pair cut between its ends).
+    pub(super) lattice_exact: bool,
+}
+
+impl PairActivity<'_> {
+    /// The crack-band factor of pair `p` (i to j), or `None` under the seed's rule.
+    #[inline]
+    fn factor(&self, p: usize, i: usize, j: usize) -> Option<f64> {
+        self.visible.map(|(s, v)| v.factor(p, i, j, s))
+    }
 }
 
 /// The lattice stencil with the per-cell fields the lattice operator reads (row-blocked, see
@@ -166,14 +192,24 @@ impl TotalLagrangian {
                 mu: topo.elastic.iter().map(|e| e.mu).collect(),
             }),
             use_lattice: true,
+            lattice_exact: true,
         };
-        op.rebuild(topo, &vec![true; n], None);
+        op.rebuild(topo, PairActivity { intact: &vec![true; n], visible: None, lattice_exact: true }, None);
         op
     }
 
-    /// Whether the particles are on one lattice, so that the stencil form exists.
-    pub(super) fn has_lattice(&self) -> bool {
-        self.lattice.is_some()
+    /// Whether [`Self::apply`] runs on the lattice form now.
+    pub(super) fn lattice_in_use(&self) -> bool {
+        self.use_lattice && self.lattice_exact && self.lattice.is_some()
+    }
+
+    /// Sets the Lamé constants of particle i in the lattice form's arrays (after damage; the
+    /// per-pair form reads the materials directly).
+    pub(super) fn set_moduli(&mut self, i: usize, lambda: f64, mu: f64) {
+        if let Some(grid) = self.lattice.as_mut() {
+            grid.lambda[i] = lambda;
+            grid.mu[i] = mu;
+        }
     }
 
     /// Chooses the lattice sweeps' vector or scalar path (see [`LatticeStencil::set_vectors`]);
@@ -184,7 +220,8 @@ impl TotalLagrangian {
 
     /// Recomputes the operator after failures (`intact` false for failed particles). With
     /// `around`, only the pairs and particles within one support of those particles change.
-    pub(super) fn rebuild(&mut self, topo: &Topology, intact: &[bool], around: Option<&[usize]>) {
+    pub(super) fn rebuild(&mut self, topo: &Topology, pairs: PairActivity<'_>, around: Option<&[usize]>) {
+        let intact = pairs.intact;
         let n = topo.n;
         let mut touched = vec![around.is_none(); n];
         if let Some(list) = around {
@@ -202,12 +239,20 @@ impl TotalLagrangian {
             |(i, (pg, pw))| {
                 for (k, p) in (topo.offsets[i]..topo.offsets[i + 1]).enumerate() {
                     let j = topo.nbrs[p] as usize;
-                    let on = intact[i] && intact[j];
                     let g = topo.grad_raw[p];
                     let s = topo.sep[p];
                     let r2 = s[0] * s[0] + s[1] * s[1];
-                    pg[k] = if on { [g[0] as f32, g[1] as f32] } else { [0.0; 2] };
-                    pw[k] = if on { (topo.w[p] / r2) as f32 } else { 0.0 };
+                    match pairs.factor(p, i, j) {
+                        None => {
+                            let on = intact[i] && intact[j];
+                            pg[k] = if on { [g[0] as f32, g[1] as f32] } else { [0.0; 2] };
+                            pw[k] = if on { (topo.w[p] / r2) as f32 } else { 0.0 };
+                        }
+                        Some(eta) => {
+                            pg[k] = [(eta * g[0]) as f32, (eta * g[1]) as f32];
+                            pw[k] = (eta * topo.w[p] / r2) as f32;
+                        }
+                    }
                 }
             },
         );
@@ -220,6 +265,7 @@ impl TotalLagrangian {
             .map(|i| {
                 let range = topo.offsets[i]..topo.offsets[i + 1];
                 let (mut m, mut wsum, mut count) = ([0.0f64; 4], 0.0, 0);
+                let mut eta_max = 0.0f64;
                 let mut gs = [0.0f64; 2];
                 let (mut wxx, mut wx) = ([0.0f64; 3], [0.0f64; 2]);
                 for p in range.clone() {
@@ -242,13 +288,23 @@ impl TotalLagrangian {
                     m[3] += gy * xy;
                     gs[0] += gx;
                     gs[1] += gy;
-                    wsum += topo.volume * topo.w[p];
+                    let eta = pairs.factor(p, i, topo.nbrs[p] as usize).unwrap_or(1.0);
+                    wsum += topo.volume * topo.w[p] * eta;
+                    eta_max = eta_max.max(eta);
                     count += 1;
                 }
                 let det = m[0] * m[3] - m[1] * m[2];
                 let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
                 let lambda_min = 0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt();
-                if !intact[i] || count < MIN_ACTIVE_PAIRS || lambda_min < MIN_MOMENT || det.abs() < SINGULAR_MOMENT {
+                // The geometry tests on the moment of the strongest pairs' scale, so that a damaged
+                // particle whose pairs are all weakened alike keeps its gradient (η = 1 without
+                // damage, where this is the plain test).
+                let (lambda_scaled, det_scaled) = (lambda_min / eta_max, det / (eta_max * eta_max));
+                if !intact[i]
+                    || count < MIN_ACTIVE_PAIRS
+                    || lambda_scaled < MIN_MOMENT
+                    || det_scaled.abs() < SINGULAR_MOMENT
+                {
                     return ParticleOperator::inactive(i);
                 }
                 let l = [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det];
@@ -285,6 +341,7 @@ impl TotalLagrangian {
             ring
         });
         self.compute_diagonal(topo, ring.as_deref());
+        self.lattice_exact = pairs.lattice_exact;
     }
 
     /// H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij as [Hxx, Hxy, Hyx, Hyy] (zero when inactive).
@@ -324,7 +381,7 @@ impl TotalLagrangian {
     /// out = the `terms` of ∂Π/∂u at u (see [`Terms`]).
     pub(super) fn apply(&self, topo: &Topology, mat: &Materials, u: &[[f64; 2]], terms: Terms, out: &mut [[f64; 2]]) {
         let (shrinkage, elastic) = (terms.shrinkage(), terms.elastic());
-        match self.lattice.as_ref().filter(|_| self.use_lattice) {
+        match self.lattice.as_ref().filter(|_| self.use_lattice && self.lattice_exact) {
             Some(grid) => self.apply_lattice(grid, topo, mat, u, shrinkage, elastic, out),
             None => self.apply_pairs(topo, mat, u, shrinkage, elastic, out),
         }

@@ -1,0 +1,196 @@
+//! Fracture laws (docs/model.md §7): how a particle loses stiffness once it reaches its strength.
+//!
+//! Both laws are saw-tooth laws of sequentially linear analysis (Rots & Invernizzi 2004): a
+//! particle is linear elastic with a secant stiffness factor s_k (k = 0 … N, s_0 = 1, s_N = 0)
+//! until its maximum principal stress reaches the tooth's strength f_k; then it drops to the
+//! next tooth and the equilibrium is found again. The quasi-static system stays symmetric
+//! positive definite at every step.
+//!
+//! - [`CrackModel::Strength`], the seed's model: one tooth, so a particle that reaches σt
+//!   carries nothing after. It dissipates σt²/(2E) per unit volume, which tends to zero with
+//!   the particle size.
+//! - [`CrackModel::CrackBand`] (Bažant & Oh 1983): the teeth follow a linear softening law
+//!   whose area, in the band of one particle (width h = dx), is G_f / h, so a particle cracked
+//!   through dissipates G_f·dx per unit thickness whatever dx is: a crack of length L costs
+//!   G_f·L.
+
+use serde::{Deserialize, Serialize};
+
+/// Which fracture law the cracking effect uses (docs/model.md §7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CrackModel {
+    /// The seed's: a particle fails at its strength and carries nothing after.
+    Strength,
+    /// Crack band with linear softening and a fracture energy per phase.
+    CrackBand,
+}
+
+/// The saw-tooth of one phase at one particle size.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SawTooth {
+    /// Secant stiffness factor of each tooth, s_0 = 1 … s_N = 0.
+    pub stiffness: Vec<f64>,
+    /// Strength (Pa, maximum principal stress) of teeth 0 … N − 1.
+    pub strength_pa: Vec<f64>,
+}
+
+/// Why a softening law cannot be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SawToothError {
+    /// The band is wider than 2 E G_f / f_t²: the softening branch would snap back.
+    #[error(
+        "the crack band (one particle, {band_mm} mm) is wider than 2·E·G_f/f_t² = {limit_mm:.4} mm, so the \
+         softening law would snap back (allowed: G_f > f_t²·dx/(2E) = {min_gf_n_per_m:.4} N/m, or a finer dx)"
+    )]
+    SnapBack { band_mm: f64, limit_mm: f64, min_gf_n_per_m: f64 },
+}
+
+impl SawTooth {
+    /// The seed's law: one tooth at strength `strength_pa`, then nothing.
+    pub fn strength(strength_pa: f64) -> Self {
+        SawTooth { stiffness: vec![1.0, 0.0], strength_pa: vec![strength_pa] }
+    }
+
+    /// Linear softening σ = f_t (ε_u − ε)/(ε_u − ε_0) from ε_0 = f_t/E, cut into `teeth`
+    /// equal strength steps f_k = f_t (1 − k/N) with their peaks on the envelope (Rots et al.
+    /// 2008). The envelope's end ε_u is set so that the dissipation of the teeth themselves,
+    /// Σ_k ½ (s_k − s_{k+1}) E ε_k², equals G_f / h: the energy is exact for the saw-tooth that
+    /// runs, not only in the limit of many teeth.
+    pub fn linear_softening(
+        youngs_pa: f64,
+        strength_pa: f64,
+        gf_n_per_m: f64,
+        band_m: f64,
+        teeth: usize,
+    ) -> Result<Self, SawToothError> {
+        // One tooth drops straight to zero at f_t and dissipates ½ f_t ε_0 whatever ε_u is.
+        assert!(teeth >= 2, "a softening saw-tooth needs at least two teeth");
+        let limit = 2.0 * youngs_pa * gf_n_per_m / (strength_pa * strength_pa);
+        if band_m >= limit {
+            return Err(SawToothError::SnapBack {
+                band_mm: band_m * 1e3,
+                limit_mm: limit * 1e3,
+                min_gf_n_per_m: strength_pa * strength_pa * band_m / (2.0 * youngs_pa),
+            });
+        }
+        let target = gf_n_per_m / band_m;
+        let eps0 = strength_pa / youngs_pa;
+        let build = |eps_u: f64| {
+            let n = teeth as f64;
+            let mut stiffness = Vec::with_capacity(teeth + 1);
+            let mut strength = Vec::with_capacity(teeth);
+            for k in 0..teeth {
+                let f = strength_pa * (1.0 - k as f64 / n);
+                let eps = eps0 + (k as f64 / n) * (eps_u - eps0);
+                // (Tooth 0 is the undamaged material, exactly.)
+                stiffness.push(if k == 0 { 1.0 } else { f / (youngs_pa * eps) });
+                strength.push(f);
+            }
+            stiffness.push(0.0);
+            SawTooth { stiffness, strength_pa: strength }
+        };
+        // The teeth's dissipation grows with ε_u from ½ f_t ε_0 (ε_u = ε_0) without bound:
+        // bisect for the target.
+        let (mut lo, mut hi) = (eps0, 2.0 * target / strength_pa);
+        while build(hi).energy_density(youngs_pa) < target {
+            hi *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if build(mid).energy_density(youngs_pa) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok(build(0.5 * (lo + hi)))
+    }
+
+    /// Number of teeth N.
+    pub fn teeth(&self) -> usize {
+        self.strength_pa.len()
+    }
+
+    /// The energy per unit volume (J/m³) a particle dissipates through all its teeth when each
+    /// drop happens at its tooth's strength: Σ_k ½ (s_k − s_{k+1}) E ε_k², ε_k = f_k/(s_k E).
+    pub fn energy_density(&self, youngs_pa: f64) -> f64 {
+        (0..self.teeth())
+            .map(|k| {
+                let eps = self.strength_pa[k] / (self.stiffness[k] * youngs_pa);
+                0.5 * (self.stiffness[k] - self.stiffness[k + 1]) * youngs_pa * eps * eps
+            })
+            .sum()
+    }
+
+    /// The energy per unit volume the teeth from `k` on would dissipate, each at its strength
+    /// (what a softening particle that the cracks around it cut off is taken to release).
+    pub fn remaining_energy_density(&self, k: usize, youngs_pa: f64) -> f64 {
+        (k..self.teeth()).map(|t| self.drop_energy_density(t, self.strength_pa[t], youngs_pa)).sum()
+    }
+
+    /// The energy per unit volume dissipated by the drop from tooth `k` at maximum principal
+    /// stress `sigma1_pa`: ½ (s_k − s_{k+1}) E ε², with the equivalent strain ε = σ1/(s_k E).
+    pub fn drop_energy_density(&self, k: usize, sigma1_pa: f64, youngs_pa: f64) -> f64 {
+        let eps = sigma1_pa / (self.stiffness[k] * youngs_pa);
+        0.5 * (self.stiffness[k] - self.stiffness[k + 1]) * youngs_pa * eps * eps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Mortar of docs/model.md §3 with G_f = 40 N/m.
+    const E: f64 = 28e9;
+    const FT: f64 = 2e6;
+    const GF: f64 = 40.0;
+
+    #[test]
+    fn the_teeth_dissipate_the_fracture_energy_whatever_the_band() {
+        for band in [1e-3, 0.5e-3, 0.25e-3] {
+            for teeth in [2, 5, 20] {
+                let law = SawTooth::linear_softening(E, FT, GF, band, teeth).unwrap();
+                let per_area = law.energy_density(E) * band;
+                assert!((per_area / GF - 1.0).abs() < 1e-9, "band {band}, {teeth} teeth: {per_area} J/m²");
+                assert_eq!(law.teeth(), teeth);
+                assert_eq!(law.stiffness[0], 1.0);
+                assert_eq!(*law.stiffness.last().unwrap(), 0.0);
+                assert_eq!(law.strength_pa[0], FT);
+                // Damage only grows, strength only falls.
+                assert!(law.stiffness.windows(2).all(|w| w[1] < w[0]));
+                assert!(law.strength_pa.windows(2).all(|w| w[1] < w[0]));
+            }
+        }
+        // With more teeth the envelope tends to the exact linear softening, ε_u = 2 G_f/(f_t h):
+        // the mid-tooth's strain approaches the envelope's midpoint.
+        let eps_u = 2.0 * GF / (FT * 0.5e-3);
+        let eps_mid = 0.5 * (FT / E + eps_u);
+        let off = |teeth: usize| {
+            let law = SawTooth::linear_softening(E, FT, GF, 0.5e-3, teeth).unwrap();
+            let k = law.teeth() / 2;
+            (law.strength_pa[k] / (law.stiffness[k] * E) / eps_mid - 1.0).abs()
+        };
+        let (coarse, fine) = (off(20), off(2000));
+        println!("mid-tooth strain off the envelope's midpoint: {coarse:.2e} (20 teeth), {fine:.2e} (2000)");
+        assert!(fine < 0.5 * coarse && fine < 5e-3, "{coarse:.2e} → {fine:.2e}");
+    }
+
+    #[test]
+    fn the_strength_law_dissipates_the_elastic_energy_at_its_strength() {
+        let law = SawTooth::strength(FT);
+        assert_eq!(law.teeth(), 1);
+        let w = law.energy_density(E);
+        assert!((w - FT * FT / (2.0 * E)).abs() < 1e-12 * w);
+        // 0.036 J/m² for a 0.5 mm particle (docs/model.md §7): a thousandth of G_f.
+        assert!((w * 0.5e-3 - 0.0357).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_band_beyond_the_snap_back_limit_is_refused() {
+        // 2 E G_f / f_t² = 560 mm for mortar; a weak, brittle phase brings it down to 0.2 mm.
+        let err = SawTooth::linear_softening(E, 20e6, 0.1, 0.5e-3, 10).unwrap_err();
+        assert!(err.to_string().contains("snap back"), "{err}");
+        assert!(SawTooth::linear_softening(E, FT, GF, 0.5e-3, 10).is_ok());
+    }
+}
