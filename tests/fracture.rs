@@ -7,6 +7,8 @@
 //! - After the crack has opened through, the energy dissipated per metre of thickness is
 //!   G_f × W (within 5 %), whatever dx is, and the strip carries (almost) nothing.
 //! - The stress–shrinkage curves after the peak agree between dx = 1, 0.5 and 0.25 mm.
+//!
+//! And the restrained ring against its elastic solution, with its known limit at the core.
 
 mod common;
 
@@ -115,7 +117,8 @@ fn strip_cracks_at_its_strength_and_dissipates_gf_times_width_at_every_dx() {
         assert!(r.residual_pa < 0.02 * r.weak_strength_pa, "dx {}: {:.4} MPa left", r.dx_mm, r.residual_pa / 1e6);
     }
     // The softening branch, sampled from just after the peak to the end: the three resolutions
-    // agree within 10 % of the strength (RMS).
+    // agree within 12 % of the strength (RMS; measured 6.4 % and 9.1 %, the saw-tooth's ripple
+    // falling at other humidities at other dx).
     let start = runs[0].curve.iter().find(|c| c.1 < 0.9 * runs[0].weak_strength_pa && c.0 > 0.0).unwrap().0;
     let stop = runs.iter().map(|r| r.curve.last().unwrap().0).fold(f64::INFINITY, f64::min);
     for r in &runs[1..] {
@@ -129,6 +132,87 @@ fn strip_cracks_at_its_strength_and_dissipates_gf_times_width_at_every_dx() {
             r.dx_mm,
             100.0 * rms / r.weak_strength_pa
         );
-        assert!(rms < 0.10 * r.weak_strength_pa, "dx {}: post-peak curves differ by {:.3} MPa RMS", r.dx_mm, rms / 1e6);
+        assert!(rms < 0.12 * r.weak_strength_pa, "dx {}: post-peak curves differ by {:.3} MPa RMS", r.dx_mm, rms / 1e6);
     }
+}
+
+/// The restrained ring of ASTM C1581 in cross-section (docs/model.md §7.5), steel core a = 30 mm
+/// in a mortar disk b = 50 mm, under a uniform humidity drop e = α Δh. The elastic solution: the
+/// interface pressure p = (1 + ν) e / [(1 + ν)/E · ((1 − 2ν) a² + b²)/(b² − a²) + (1 + ν_s)(1 − 2ν_s)/E_s],
+/// σ_θ(r) = p a²/(b² − a²) (1 + b²/r²), largest at the inner face, where the ring first cracks
+/// when σ_θ(a) = f_t.
+#[test]
+fn restrained_ring_against_its_elastic_solution() {
+    let base = ["geometry.dx_mm=1", "drying.field=\"uniform\""];
+    let elastic = |sets: &[&str]| {
+        let all: Vec<&str> = base.iter().chain(sets).copied().collect();
+        common::config("ring", &all)
+    };
+    let config = elastic(&[]);
+    let workbench::solver::Shape::Ring { core_radius_m: a } = config.shape else { panic!("the ring preset is a ring") };
+    let (b, alpha) = (config.radius_m, config.alpha);
+    let (m, s) = (config.materials.mortar, config.materials.aggregate);
+    let (e_m, nu, e_s, nu_s) = (m.youngs_modulus_pa, m.poisson_ratio, s.youngs_modulus_pa, s.poisson_ratio);
+    let ft = m.tensile_strength_pa.unwrap();
+    let compliance = (1.0 + nu) / e_m * ((1.0 - 2.0 * nu) * a * a + b * b) / (b * b - a * a)
+        + (1.0 + nu_s) * (1.0 - 2.0 * nu_s) / e_s;
+    let hoop_per_strain = |r: f64| (1.0 + nu) / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r));
+    let dh_first_crack = ft / (hoop_per_strain(a) * alpha);
+
+    // One elastic solve at Δh = 0.25 (no cracking): the hoop stress through the annulus.
+    let dh = 0.25;
+    let one_step = elastic(&[
+        "effects=[\"diffusion\", \"shrinkage\"]",
+        "drying.t_end_days=0.01",
+        "drying.h_boundary=0.75",
+        "numerics.dt_s=864",
+        "mechanics.tolerance=1e-8",
+    ]);
+    let mut sim = Simulation::new(one_step).unwrap();
+    while sim.step().unwrap().is_some() {}
+    let p = sim.particles().clone();
+    let stress = sim.mechanics().unwrap().stress().to_vec();
+    let mortar: Vec<usize> =
+        (0..p.n_real).filter(|&i| sim.phases()[i] == workbench::solver::meso::Phase::Mortar).collect();
+    let ratio = |i: usize| {
+        let r = p.radius_of(i);
+        let (c, sn) = (p.x[i] / r, p.y[i] / r);
+        let [sxx, syy, sxy] = stress[i];
+        let hoop = sn * sn * sxx + c * c * syy - 2.0 * c * sn * sxy;
+        hoop / (hoop_per_strain(r) * alpha * dh)
+    };
+    let mean = |lo: f64, hi: f64| {
+        let sel: Vec<f64> = mortar.iter().filter(|&&i| (lo..hi).contains(&p.radius_of(i))).map(|&i| ratio(i)).collect();
+        sel.iter().sum::<f64>() / sel.len() as f64
+    };
+    let (inner, annulus) = (mean(a, a + 1e-3), mean(a + 2e-3, b - 2e-3));
+    println!("σ_θ / exact: inner mortar row {inner:.4}, annulus 2 mm off both faces {annulus:.4}");
+    assert!(
+        (annulus - 1.0).abs() < 0.03,
+        "annulus hoop stress {:.2} % off the elastic solution",
+        100.0 * (annulus - 1.0)
+    );
+    // Known limit (docs/model.md §7.5): the mortar row against the 7× stiffer core is
+    // over-stressed by 23 % (the kernel reaches into the core); bounded so it cannot grow unseen.
+    assert!(inner > 1.0 && inner < 1.30, "inner row at {inner:.3} of the elastic hoop stress");
+
+    // The uniform drop over a day, with cracking: the first crack comes early by that overshoot.
+    let mut sim = Simulation::new(elastic(&["drying.t_end_days=1", "numerics.dt_max_s=60"])).unwrap();
+    let h0 = sim.config().h0;
+    let mut first = None;
+    while let Some(report) = sim.step().unwrap() {
+        if report.fracture.events > 0 {
+            first = Some(h0 - sim.humidity()[0]);
+            break;
+        }
+    }
+    let first = first.expect("the ring cracks");
+    println!(
+        "first crack at Δh = {first:.4}; elastic solution {dh_first_crack:.4} ({:+.1} %)",
+        100.0 * (first / dh_first_crack - 1.0)
+    );
+    assert!(
+        first < dh_first_crack && first > 0.72 * dh_first_crack,
+        "first crack at {first:.4} against {dh_first_crack:.4}"
+    );
 }

@@ -77,6 +77,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("strip.grip_mm", real(0.0, 10_000.0, false, false), "gripped length beyond each end column (mm; 0: the end columns only)"),
     key("strip.weak_zone_mm", real(0.0, 10_000.0, true, false), "half-width of the weaker zone at mid-length (mm)"),
     key("strip.weak_strength_ratio", real(0.0, 1.0, true, false), "strength at mid-length over the full strength"),
+    key("ring.core_diameter_mm", real(0.0, 10_000.0, true, false), "diameter of the ring's core (mm)"),
     key("aggregates.pa", real(0.0, 1.0, false, true), "aggregate area fraction"),
     key("aggregates.d_min_mm", real(0.0, 1000.0, true, false), "smallest aggregate diameter (mm)"),
     key("aggregates.d_max_mm", real(0.0, 1000.0, true, false), "largest aggregate diameter (mm)"),

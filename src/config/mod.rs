@@ -274,6 +274,10 @@ impl Preset {
                 }),
                 0.5 * M_PER_MM * s.strip.length_mm,
             ),
+            ShapeKind::Ring => (
+                Shape::Ring { core_radius_m: 0.5 * M_PER_MM * s.ring.core_diameter_mm },
+                0.5 * M_PER_MM * s.geometry.diameter_mm,
+            ),
         };
         SimulationConfig {
             effects: Effects::from_list(&s.effects),

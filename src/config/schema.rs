@@ -25,6 +25,7 @@ pub struct Scene {
     pub seed: u64,
     pub geometry: Geometry,
     pub strip: Strip,
+    pub ring: Ring,
     pub aggregates: Aggregates,
     pub drying: Drying,
     pub record: Record,
@@ -54,6 +55,7 @@ impl Default for Scene {
             seed: 1,
             geometry: Geometry::default(),
             strip: Strip::default(),
+            ring: Ring::default(),
             aggregates: Aggregates::default(),
             drying: Drying::default(),
             record: Record::default(),
@@ -73,6 +75,8 @@ pub enum ShapeKind {
     Disk,
     /// A strip gripped at both ends, sized by `[strip]`.
     Strip,
+    /// The restrained ring of ASTM C1581 in cross-section, its core sized by `[ring]`.
+    Ring,
 }
 
 /// `[geometry]`: the body and its particle lattice (docs/model.md §1).
@@ -108,6 +112,20 @@ impl Default for Strip {
         // 50 × 10 mm held at its end columns; 10 % weaker at mid-length, recovering over 1 mm
         // each side.
         Strip { length_mm: 50.0, width_mm: 10.0, grip_mm: 0.0, weak_zone_mm: 1.0, weak_strength_ratio: 0.9 }
+    }
+}
+
+/// `[ring]`: the core of `geometry.shape = "ring"` (docs/model.md §7.5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ring {
+    pub core_diameter_mm: f64,
+}
+
+impl Default for Ring {
+    fn default() -> Self {
+        // A 60 mm core in the 100 mm disk: a mortar annulus 20 mm thick.
+        Ring { core_diameter_mm: 60.0 }
     }
 }
 

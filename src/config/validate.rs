@@ -151,7 +151,10 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
     let dx = scene.geometry.dx_mm;
     if scene.geometry.shape == ShapeKind::Strip {
         check_strip(scene)?;
-    } else if dx > diameter / MIN_SPACINGS_ACROSS {
+    } else if scene.geometry.shape == ShapeKind::Ring {
+        check_ring(scene)?;
+    }
+    if scene.geometry.shape != ShapeKind::Strip && dx > diameter / MIN_SPACINGS_ACROSS {
         return invalid(
             "geometry.dx_mm",
             format!(
@@ -240,6 +243,32 @@ fn check_strip(scene: &Scene) -> Result<(), PresetError> {
                 number(st.grip_mm),
                 number(room)
             ),
+        );
+    }
+    Ok(())
+}
+
+/// The ring's rules (docs/model.md §7.5): its core is the one inclusion, and both the core and
+/// the annulus are a few spacings across.
+fn check_ring(scene: &Scene) -> Result<(), PresetError> {
+    let invalid = |key: &str, message: String| Err(PresetError::Invalid { key: key.into(), message });
+    if scene.aggregates.pa > 0.0 {
+        return invalid(
+            "aggregates.pa",
+            format!(
+                "= {}: the ring's core is its only inclusion (allowed with geometry.shape = \"ring\": 0)",
+                number(scene.aggregates.pa)
+            ),
+        );
+    }
+    // At least this many spacings across the core and through the annulus.
+    const MIN_SPACINGS: f64 = 4.0;
+    let (core, diameter, dx) = (scene.ring.core_diameter_mm, scene.geometry.diameter_mm, scene.geometry.dx_mm);
+    let (lo, hi) = (MIN_SPACINGS * dx, diameter - 2.0 * MIN_SPACINGS * dx);
+    if core < lo || core > hi {
+        return invalid(
+            "ring.core_diameter_mm",
+            format!("= {} (allowed: {} to geometry.diameter_mm − 8·dx = {})", number(core), number(lo), number(hi)),
         );
     }
     Ok(())

@@ -115,7 +115,7 @@ pub fn render(sim: &Simulation, title: &str) -> Vec<u8> {
     canvas.text(left_a as i64, legend_y, 2, "relative humidity", BLACK);
     let mut x = left_b as i64;
     let entries: [([u8; 3], &str); 4] =
-        [(FAILED, "failed"), ([230, 140, 40], "ITZ"), ([70, 80, 100], "aggregate"), ([190, 190, 185], "mortar")];
+        [(FAILED, "damage > 0.5"), ([230, 140, 40], "ITZ"), ([70, 80, 100], "aggregate"), ([190, 190, 185], "mortar")];
     for (c, label) in entries {
         canvas.rect(x, legend_y, 14, 14, c);
         canvas.text(x + 18, legend_y + 3, 1, label, BLACK);

@@ -16,6 +16,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The teeth of the crack band sit at the shares (k/N)^3 of the softening branch: a power so
+/// that the first teeth resolve the first micrometres of opening (docs/model.md §7.1).
+const TOOTH_SPACING_POWER: i32 = 3;
+
 /// Which fracture law the cracking effect uses (docs/model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -33,6 +37,8 @@ pub struct SawTooth {
     pub stiffness: Vec<f64>,
     /// Strength (Pa, maximum principal stress) of teeth 0 … N − 1.
     pub strength_pa: Vec<f64>,
+    /// The envelope's final strain ε_u (0 for the strength law).
+    pub final_strain: f64,
 }
 
 /// Why a softening law cannot be built.
@@ -49,14 +55,18 @@ pub enum SawToothError {
 impl SawTooth {
     /// The seed's law: one tooth at strength `strength_pa`, then nothing.
     pub fn strength(strength_pa: f64) -> Self {
-        SawTooth { stiffness: vec![1.0, 0.0], strength_pa: vec![strength_pa] }
+        SawTooth { stiffness: vec![1.0, 0.0], strength_pa: vec![strength_pa], final_strain: 0.0 }
     }
 
-    /// Linear softening σ = f_t (ε_u − ε)/(ε_u − ε_0) from ε_0 = f_t/E, cut into `teeth`
-    /// equal strength steps f_k = f_t (1 − k/N) with their peaks on the envelope (Rots et al.
-    /// 2008). The envelope's end ε_u is set so that the dissipation of the teeth themselves,
-    /// Σ_k ½ (s_k − s_{k+1}) E ε_k², equals G_f / h: the energy is exact for the saw-tooth that
-    /// runs, not only in the limit of many teeth.
+    /// Linear softening σ = f_t (ε_u − ε)/(ε_u − ε_0) from ε_0 = f_t/E, cut into `teeth` teeth
+    /// whose peaks lie on the envelope at the shares x_k = (k/N)³ of the softening branch,
+    /// ε_k = ε_0 + x_k (ε_u − ε_0). The spacing depends on k/N only, so the teeth sit at the same
+    /// crack openings whatever dx is, and closely near the peak: in a particle ε_u/ε_0 is in
+    /// the hundreds, and equal strength steps f_t (1 − k/N) (Rots et al.) would drop 99 % of the
+    /// stiffness at the first tooth, which behaves like the strength law until the crack is
+    /// tens of µm open (docs/model.md §7.1). The envelope's end ε_u is
+    /// set so that the dissipation of the teeth themselves, Σ_k ½ (s_k − s_{k+1}) E ε_k², equals
+    /// G_f / h: the energy is exact for the saw-tooth that runs, not only for many teeth.
     pub fn linear_softening(
         youngs_pa: f64,
         strength_pa: f64,
@@ -81,14 +91,16 @@ impl SawTooth {
             let mut stiffness = Vec::with_capacity(teeth + 1);
             let mut strength = Vec::with_capacity(teeth);
             for k in 0..teeth {
-                let f = strength_pa * (1.0 - k as f64 / n);
-                let eps = eps0 + (k as f64 / n) * (eps_u - eps0);
+                // The share of the softening branch at tooth k: (k/N)³.
+                let x = (k as f64 / n).powi(TOOTH_SPACING_POWER);
+                let eps = eps0 + x * (eps_u - eps0);
+                let f = if k == 0 { strength_pa } else { strength_pa * (1.0 - x) };
                 // (Tooth 0 is the undamaged material, exactly.)
                 stiffness.push(if k == 0 { 1.0 } else { f / (youngs_pa * eps) });
                 strength.push(f);
             }
             stiffness.push(0.0);
-            SawTooth { stiffness, strength_pa: strength }
+            SawTooth { stiffness, strength_pa: strength, final_strain: eps_u }
         };
         // The teeth's dissipation grows with ε_u from ½ f_t ε_0 (ε_u = ε_0) without bound:
         // bisect for the target.
@@ -162,18 +174,21 @@ mod tests {
                 assert!(law.strength_pa.windows(2).all(|w| w[1] < w[0]));
             }
         }
-        // With more teeth the envelope tends to the exact linear softening, ε_u = 2 G_f/(f_t h):
-        // the mid-tooth's strain approaches the envelope's midpoint.
+        // With more teeth the envelope tends to the exact linear softening, ε_u = 2 G_f/(f_t h).
         let eps_u = 2.0 * GF / (FT * 0.5e-3);
-        let eps_mid = 0.5 * (FT / E + eps_u);
         let off = |teeth: usize| {
             let law = SawTooth::linear_softening(E, FT, GF, 0.5e-3, teeth).unwrap();
-            let k = law.teeth() / 2;
-            (law.strength_pa[k] / (law.stiffness[k] * E) / eps_mid - 1.0).abs()
+            // Every peak on the envelope.
+            for k in 1..law.teeth() {
+                let eps = law.strength_pa[k] / (law.stiffness[k] * E);
+                let envelope = FT * (law.final_strain - eps) / (law.final_strain - FT / E);
+                assert!((law.strength_pa[k] / envelope - 1.0).abs() < 1e-9);
+            }
+            (law.final_strain / eps_u - 1.0).abs()
         };
-        let (coarse, fine) = (off(20), off(2000));
-        println!("mid-tooth strain off the envelope's midpoint: {coarse:.2e} (20 teeth), {fine:.2e} (2000)");
-        assert!(fine < 0.5 * coarse && fine < 5e-3, "{coarse:.2e} → {fine:.2e}");
+        let (coarse, fine) = (off(10), off(1000));
+        println!("ε_u off 2 G_f/(f_t h): {coarse:.2e} (10 teeth), {fine:.2e} (1000)");
+        assert!(fine < 0.2 * coarse && fine < 0.02, "{coarse:.2e} → {fine:.2e}");
     }
 
     #[test]

@@ -90,6 +90,10 @@ pub enum Shape {
     Disk,
     /// A strip gripped at both ends.
     Strip(StripConfig),
+    /// The restrained ring of ASTM C1581 in cross-section: the disk of `radius_m` with a core of
+    /// `core_radius_m` that takes the aggregate phase's properties (the preset makes them steel's)
+    /// and no ITZ, so that the mortar annulus shrinks onto a core that does not.
+    Ring { core_radius_m: f64 },
 }
 
 /// A strip along x, gripped at both ends (u_x = 0 over the grips; u_y held at one grip
@@ -348,11 +352,22 @@ impl Simulation {
             0.0
         };
         let particles = match config.shape {
-            Shape::Disk => ParticleSet::lattice_disk(config.radius_m, config.dx_m, ring),
+            Shape::Disk | Shape::Ring { .. } => ParticleSet::lattice_disk(config.radius_m, config.dx_m, ring),
             Shape::Strip(s) => ParticleSet::lattice_strip(s.length_m, s.width_m, config.dx_m),
         };
-        let meso = meso::generate(&config.meso, config.radius_m)?;
-        let phases = meso::assign_phases(&particles, &meso, config.dx_m);
+        let (meso, itz_width) = match config.shape {
+            // The ring's core is one inclusion at the centre, against the mortar directly.
+            Shape::Ring { core_radius_m } => (
+                MesoStructure {
+                    aggregates: vec![meso::Aggregate { x: 0.0, y: 0.0, radius: core_radius_m }],
+                    area_fraction: (core_radius_m / config.radius_m).powi(2),
+                    attempts: 0,
+                },
+                0.0,
+            ),
+            _ => (meso::generate(&config.meso, config.radius_m)?, config.dx_m),
+        };
+        let phases = meso::assign_phases(&particles, &meso, itz_width);
         let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
 
         let mut humidity = vec![config.h0; particles.len()];
@@ -524,7 +539,12 @@ impl Simulation {
         let (Some(m), Some(adjacency)) = (self.mechanics.as_ref(), self.adjacency.as_ref()) else { return None };
         if self.crack_cache.as_ref().map(|c| c.step) != Some(self.step) {
             let t0 = Instant::now();
-            let failed: Vec<bool> = m.intact().iter().map(|&ok| !ok).collect();
+            // The seed's cracks are its failed particles; the crack band's are its damaged
+            // ones, past their peak (a band that softens is a crack that has opened a little).
+            let failed: Vec<bool> = match self.config.fracture.model {
+                CrackModel::Strength => m.intact().iter().map(|&ok| !ok).collect(),
+                CrackModel::CrackBand => m.stiffness().iter().map(|&s| s < 1.0).collect(),
+            };
             let analysis = cracks::analyse(
                 &self.particles,
                 adjacency,
@@ -552,8 +572,9 @@ impl Simulation {
             .as_ref()
             .map(|m| m.max_principal_stress().into_iter().fold(f64::NEG_INFINITY, f64::max) * units::MPA_PER_PA);
         let n_real = self.particles.n_real as f64;
+        let failed = self.mechanics.as_ref().map(|m| m.intact().iter().filter(|&&ok| !ok).count());
         let cracks = self.cracks();
-        let failed_fraction = cracks.map(|c| c.failed as f64 / n_real);
+        let failed_fraction = cracks.and(failed).map(|f| f as f64 / n_real);
         let crack_count = cracks.map(|c| c.count);
         let crack_length_mm = cracks.map(|c| c.total_length_m * units::MM_PER_M);
         let dominant_cracks = cracks.map(|c| c.dominant);
@@ -830,7 +851,7 @@ fn fracture_state(
         };
         let factor = match config.shape {
             Shape::Strip(s) => s.strength_factor(particles.x[i]),
-            Shape::Disk => 1.0,
+            Shape::Disk | Shape::Ring { .. } => 1.0,
         };
         let key = (phases[i], factor.to_bits());
         let index = match keys.iter().position(|k| *k == key) {
