@@ -230,6 +230,9 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1]}}))
         "/stats/failed_fraction",
         "/stats/crack_count",
         "/stats/crack_length_mm",
+        "/stats/crack_skeleton_mm",
+        "/stats/damaged_fraction",
+        "/stats/dissipated_energy_j_per_m",
         "/stats/dominant_cracks",
         "/stats/max_principal_stress_mpa",
     ] {

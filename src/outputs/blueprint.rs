@@ -54,7 +54,11 @@ const PLOTS: &[Plot] = &[
     },
     Plot { title: "Dissipated energy (J/m)", series: &["/stats/dissipated_energy_j_per_m"], needs: Needs::Cracks },
     Plot { title: "Cracks (count)", series: &["/stats/crack_count", "/stats/dominant_cracks"], needs: Needs::Cracks },
-    Plot { title: "Crack length (mm)", series: &["/stats/crack_length_mm"], needs: Needs::Cracks },
+    Plot {
+        title: "Crack length (mm)",
+        series: &["/stats/crack_length_mm", "/stats/crack_skeleton_mm"],
+        needs: Needs::Cracks,
+    },
     Plot { title: "Max principal stress (MPa)", series: &["/stats/max_principal_stress_mpa"], needs: Needs::Stress },
     Plot { title: "Equilibria per step", series: &["/stats/mechanics/equilibria"], needs: Needs::Stress },
     Plot { title: "Solver iterations per step", series: &["/stats/mechanics/iterations"], needs: Needs::Stress },

@@ -366,6 +366,7 @@ impl Observer for RerunObserver {
             ("/stats/dissipated_energy_j_per_m", metrics.dissipated_energy_j_per_m),
             ("/stats/crack_count", metrics.crack_count.map(|c| c as f64)),
             ("/stats/crack_length_mm", metrics.crack_length_mm),
+            ("/stats/crack_skeleton_mm", metrics.crack_skeleton_mm),
             ("/stats/dominant_cracks", metrics.dominant_cracks.map(|c| c as f64)),
             ("/stats/max_principal_stress_mpa", metrics.max_principal_stress_mpa),
             ("/stats/mechanics/equilibria", metrics.equilibria.map(|c| c as f64)),

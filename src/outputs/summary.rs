@@ -25,6 +25,8 @@ pub struct SummaryStep {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crack_length_mm: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub crack_skeleton_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub dominant_cracks: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_principal_stress_mpa: Option<f64>,
@@ -50,6 +52,7 @@ impl From<&StepMetrics> for SummaryStep {
             failed_fraction: m.failed_fraction,
             crack_count: m.crack_count,
             crack_length_mm: m.crack_length_mm,
+            crack_skeleton_mm: m.crack_skeleton_mm,
             dominant_cracks: m.dominant_cracks,
             max_principal_stress_mpa: m.max_principal_stress_mpa,
             damaged_fraction: m.damaged_fraction,

@@ -1,6 +1,7 @@
 //! Cracks from failed particles (docs/model.md §7): connected sets of failed particles (neighbours
 //! within 1.5·dx), each measured by the minimum spanning tree of its particle centres, whose
-//! edges are the crack segments the viewer draws.
+//! edges are the crack segments the viewer draws, and by the length of its skeleton (the set
+//! thinned to curves one particle wide), which does not count a thick crack twice.
 
 use super::geometry::ParticleSet;
 use super::meso::Phase;
@@ -15,6 +16,8 @@ pub struct Crack {
     pub segments: Vec<(u32, u32)>,
     /// Total MST length (m).
     pub length_m: f64,
+    /// Length of its skeleton (m).
+    pub skeleton_m: f64,
     /// Contains a particle of the outermost layer (within one spacing of r = R).
     pub reaches_surface: bool,
     /// Contains an ITZ particle or borders one.
@@ -30,6 +33,8 @@ pub struct CrackAnalysis {
     pub count: usize,
     /// Total length of the counted cracks (m).
     pub total_length_m: f64,
+    /// Total skeleton length of the counted cracks (m).
+    pub total_skeleton_m: f64,
     /// Length of the longest crack (m).
     pub longest_m: f64,
     /// Cracks at least `dominant_length_m` long.
@@ -123,6 +128,7 @@ pub fn analyse(
                 particles: Vec::new(),
                 segments: Vec::new(),
                 length_m: 0.0,
+                skeleton_m: 0.0,
                 reaches_surface: false,
                 touches_itz: false,
             });
@@ -139,11 +145,16 @@ pub fn analyse(
         analysis.cracks[k].segments.push((a, b));
         analysis.cracks[k].length_m += d;
     }
+    for (i, length) in skeleton_lengths(particles, &failed_list) {
+        let k = index_of_root[&sets.find(i)];
+        analysis.cracks[k].skeleton_m += length;
+    }
     analysis.cracks.sort_by(|a, b| b.length_m.total_cmp(&a.length_m).then(a.particles[0].cmp(&b.particles[0])));
     for c in &analysis.cracks {
         if c.length_m >= min_length_m * (1.0 - 1e-9) {
             analysis.count += 1;
             analysis.total_length_m += c.length_m;
+            analysis.total_skeleton_m += c.skeleton_m;
         }
         if c.length_m >= dominant_length_m * (1.0 - 1e-9) {
             analysis.dominant += 1;
@@ -151,6 +162,81 @@ pub fn analyse(
     }
     analysis.longest_m = analysis.cracks.first().map_or(0.0, |c| c.length_m);
     analysis
+}
+
+/// The skeleton of the failed particles on their lattice (Zhang & Suen 1984 thinning, which
+/// keeps the set's connectivity and its end points), and the length each skeleton particle
+/// contributes: half of each link to a skeleton neighbour, dx across a side, √2 dx across a
+/// corner unless the two side neighbours between them carry the link already.
+fn skeleton_lengths(particles: &ParticleSet, failed: &[u32]) -> Vec<(u32, f64)> {
+    let dx = particles.dx;
+    let (x0, y0) = failed.iter().fold((f64::INFINITY, f64::INFINITY), |(x, y), &i| {
+        (x.min(particles.x[i as usize]), y.min(particles.y[i as usize]))
+    });
+    let cell = |i: u32| {
+        let i = i as usize;
+        (((particles.x[i] - x0) / dx).round() as usize + 1, ((particles.y[i] - y0) / dx).round() as usize + 1)
+    };
+    let (mut w, mut h) = (0, 0);
+    for &i in failed {
+        let (cx, cy) = cell(i);
+        (w, h) = (w.max(cx + 2), h.max(cy + 2));
+    }
+    let mut on = vec![false; w * h];
+    let mut owner = vec![u32::MAX; w * h];
+    for &i in failed {
+        let (cx, cy) = cell(i);
+        on[cy * w + cx] = true;
+        owner[cy * w + cx] = i;
+    }
+    // Neighbours P2 … P9 clockwise from north, as Zhang & Suen number them.
+    let ring = |on: &[bool], c: usize| -> [bool; 8] {
+        [c - w, c - w + 1, c + 1, c + w + 1, c + w, c + w - 1, c - 1, c - w - 1].map(|k| on[k])
+    };
+    loop {
+        let mut changed = false;
+        for pass in 0..2 {
+            let remove: Vec<usize> = (0..w * h)
+                .filter(|&c| on[c])
+                .filter(|&c| {
+                    let p = ring(&on, c);
+                    let b = p.iter().filter(|&&v| v).count();
+                    let a = (0..8).filter(|&k| !p[k] && p[(k + 1) % 8]).count();
+                    let (p2, p4, p6, p8) = (p[0], p[2], p[4], p[6]);
+                    // P2·P4·P6 = P4·P6·P8 = 0 in the first sub-pass (south-east edges),
+                    // P2·P4·P8 = P2·P6·P8 = 0 in the second (north-west).
+                    let side = if pass == 0 { !(p4 && p6 && (p2 || p8)) } else { !(p2 && p8 && (p4 || p6)) };
+                    (2..=6).contains(&b) && a == 1 && side
+                })
+                .collect();
+            changed |= !remove.is_empty();
+            for c in remove {
+                on[c] = false;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let diagonal = std::f64::consts::SQRT_2 * dx;
+    (0..w * h)
+        .filter(|&c| on[c])
+        .map(|c| {
+            let p = ring(&on, c);
+            let mut length = 0.0;
+            for k in 0..8 {
+                if !p[k] {
+                    continue;
+                }
+                if k % 2 == 0 {
+                    length += 0.5 * dx;
+                } else if !p[k - 1] && !p[(k + 1) % 8] {
+                    length += 0.5 * diagonal;
+                }
+            }
+            (owner[c], length)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -186,5 +272,49 @@ mod tests {
         assert!((a.cracks[1].length_m - 2f64.sqrt() * dx).abs() < 1e-12);
         assert_eq!(a.failed, 13);
         assert_eq!(a.failed_by_phase, [13, 0, 0]);
+        // A line one particle wide is its own skeleton.
+        assert!((a.cracks[0].skeleton_m - 10e-3).abs() < 1e-12, "{}", a.cracks[0].skeleton_m);
+        assert!((a.cracks[1].skeleton_m - 2f64.sqrt() * dx).abs() < 1e-12);
+    }
+
+    /// A crack three particles thick is counted three times by the spanning tree and once by
+    /// its skeleton, which ends about half the thickness short of each end (a medial axis);
+    /// so is a diagonal band.
+    #[test]
+    fn the_skeleton_counts_a_thick_crack_once() {
+        let dx = 1e-3;
+        let p = ParticleSet::lattice_disk(20e-3, dx, 0.0);
+        let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * dx);
+        let none = MesoStructure { aggregates: vec![], area_fraction: 0.0, attempts: 0 };
+        let phases = assign_phases(&p, &none, dx);
+        let grid = |i: usize| ((p.x[i] / dx).round() as i64, (p.y[i] / dx).round() as i64);
+        for (name, inside, length) in [
+            (
+                "horizontal",
+                Box::new(|x: i64, y: i64| (-10..=10).contains(&x) && y.abs() <= 1) as Box<dyn Fn(i64, i64) -> bool>,
+                20e-3,
+            ),
+            (
+                "diagonal",
+                Box::new(|x: i64, y: i64| (-7..=7).contains(&x) && (y - x).abs() <= 1),
+                14.0 * 2f64.sqrt() * 1e-3,
+            ),
+        ] {
+            let failed: Vec<bool> = (0..p.n_real).map(|i| inside(grid(i).0, grid(i).1)).collect();
+            let a = analyse(&p, &adjacency, &phases, &failed, 2.0 * dx, 10e-3);
+            assert_eq!(a.cracks.len(), 1);
+            let (mst, skeleton) = (a.cracks[0].length_m, a.cracks[0].skeleton_m);
+            println!(
+                "{name}: spanning tree {:.1} mm, skeleton {:.2} mm, length {:.2} mm",
+                mst * 1e3,
+                skeleton * 1e3,
+                length * 1e3
+            );
+            assert!(mst > 2.0 * length, "{name}: {mst}");
+            assert!(
+                skeleton <= length + 1e-12 && skeleton >= length - 3.0 * 2f64.sqrt() * dx,
+                "{name}: skeleton {skeleton}"
+            );
+        }
     }
 }

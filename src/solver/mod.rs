@@ -237,6 +237,8 @@ pub struct StepMetrics {
     pub failed_fraction: Option<f64>,
     pub crack_count: Option<usize>,
     pub crack_length_mm: Option<f64>,
+    /// Total skeleton length of the counted cracks (mm): a thick crack counts once.
+    pub crack_skeleton_mm: Option<f64>,
     pub dominant_cracks: Option<usize>,
     pub max_principal_stress_mpa: Option<f64>,
     /// Share of the real particles with any damage (s < 1), and the energy the fracture law
@@ -577,6 +579,7 @@ impl Simulation {
         let failed_fraction = cracks.and(failed).map(|f| f as f64 / n_real);
         let crack_count = cracks.map(|c| c.count);
         let crack_length_mm = cracks.map(|c| c.total_length_m * units::MM_PER_M);
+        let crack_skeleton_mm = cracks.map(|c| c.total_skeleton_m * units::MM_PER_M);
         let dominant_cracks = cracks.map(|c| c.dominant);
         let damaged_fraction = self
             .fracture
@@ -597,6 +600,7 @@ impl Simulation {
             failed_fraction,
             crack_count,
             crack_length_mm,
+            crack_skeleton_mm,
             dominant_cracks,
             max_principal_stress_mpa,
             damaged_fraction,
