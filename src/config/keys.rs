@@ -68,7 +68,7 @@ pub const KEYS: &[KeyInfo] = &[
     optional("inherits", Range::Text, "preset this one extends (a name beside it, or a path)"),
     key("effects", Range::ListOf(variant_names::<Effect>), "physics to compute (docs/model.md §8)"),
     key("seed", Range::Integer { min: 0, max: i64::MAX }, "meso-structure seed"),
-    key("geometry.shape", Range::OneOf(variant_names::<ShapeKind>), "the body: the seed's disk, or a gripped strip (docs/model.md §7.4)"),
+    key("geometry.shape", Range::OneOf(variant_names::<ShapeKind>), "the body: the seed’s disk, a gripped strip or a restrained ring (docs/model.md §7.4–7.5)"),
     key("geometry.diameter_mm", real(1.0, 10_000.0, false, false), "disk diameter (mm)"),
     key("geometry.dx_mm", real(0.01, 50.0, false, false), "particle spacing (mm)"),
     key("geometry.h_over_dx", real(1.0, 3.0, false, false), "smoothing length over spacing"),
