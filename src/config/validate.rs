@@ -106,9 +106,13 @@ fn hint_for(key: &str) -> String {
     }
 }
 
+/// A cross-key error naming `key`.
+fn invalid(key: &str, message: String) -> Result<(), PresetError> {
+    Err(PresetError::Invalid { key: key.into(), message })
+}
+
 /// Relations between keys that a single range cannot express.
 pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
-    let invalid = |key: &str, message: String| Err(PresetError::Invalid { key: key.into(), message });
     let effects = &scene.effects;
     if effects.is_empty() {
         let all = quoted(keys::variant_names::<Effect>());
@@ -197,7 +201,6 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
 /// The strip's own rules (docs/model.md §7.4): a mortar strip with a prescribed uniform
 /// humidity, solved by CG with its grips, whose width is a whole number of spacings.
 fn check_strip(scene: &Scene) -> Result<(), PresetError> {
-    let invalid = |key: &str, message: String| Err(PresetError::Invalid { key: key.into(), message });
     let (st, dx) = (&scene.strip, scene.geometry.dx_mm);
     if scene.aggregates.pa > 0.0 {
         return invalid(
@@ -251,7 +254,6 @@ fn check_strip(scene: &Scene) -> Result<(), PresetError> {
 /// The ring's rules (docs/model.md §7.5): its core is the one inclusion, and both the core and
 /// the annulus are a few spacings across.
 fn check_ring(scene: &Scene) -> Result<(), PresetError> {
-    let invalid = |key: &str, message: String| Err(PresetError::Invalid { key: key.into(), message });
     if scene.aggregates.pa > 0.0 {
         return invalid(
             "aggregates.pa",

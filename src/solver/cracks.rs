@@ -244,13 +244,19 @@ mod tests {
     use super::*;
     use crate::solver::meso::{assign_phases, MesoStructure};
 
-    #[test]
-    fn a_line_and_a_pair_of_failed_particles() {
-        let dx = 1e-3;
+    /// A 40 mm mortar disk at spacing `dx` with its crack adjacency and phases.
+    fn mortar_disk(dx: f64) -> (ParticleSet, NeighbourList, Vec<Phase>) {
         let p = ParticleSet::lattice_disk(20e-3, dx, 0.0);
         let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * dx);
         let none = MesoStructure { aggregates: vec![], area_fraction: 0.0, attempts: 0 };
         let phases = assign_phases(&p, &none, dx);
+        (p, adjacency, phases)
+    }
+
+    #[test]
+    fn a_line_and_a_pair_of_failed_particles() {
+        let dx = 1e-3;
+        let (p, adjacency, phases) = mortar_disk(dx);
         let mut failed = vec![false; p.n_real];
         let at =
             |x: f64, y: f64| (0..p.n_real).find(|&i| (p.x[i] - x).abs() < 1e-9 && (p.y[i] - y).abs() < 1e-9).unwrap();
@@ -283,10 +289,7 @@ mod tests {
     #[test]
     fn the_skeleton_counts_a_thick_crack_once() {
         let dx = 1e-3;
-        let p = ParticleSet::lattice_disk(20e-3, dx, 0.0);
-        let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * dx);
-        let none = MesoStructure { aggregates: vec![], area_fraction: 0.0, attempts: 0 };
-        let phases = assign_phases(&p, &none, dx);
+        let (p, adjacency, phases) = mortar_disk(dx);
         let grid = |i: usize| ((p.x[i] / dx).round() as i64, (p.y[i] / dx).round() as i64);
         for (name, inside, length) in [
             (

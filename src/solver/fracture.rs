@@ -127,12 +127,7 @@ impl SawTooth {
     /// The energy per unit volume (J/m³) a particle dissipates through all its teeth when each
     /// drop happens at its tooth's strength: Σ_k ½ (s_k − s_{k+1}) E ε_k², ε_k = f_k/(s_k E).
     pub fn energy_density(&self, youngs_pa: f64) -> f64 {
-        (0..self.teeth())
-            .map(|k| {
-                let eps = self.strength_pa[k] / (self.stiffness[k] * youngs_pa);
-                0.5 * (self.stiffness[k] - self.stiffness[k + 1]) * youngs_pa * eps * eps
-            })
-            .sum()
+        self.remaining_energy_density(0, youngs_pa)
     }
 
     /// The energy per unit volume the teeth from `k` on would dissipate, each at its strength

@@ -295,9 +295,8 @@ struct CachedCracks {
 struct FractureState {
     /// The distinct saw-tooth laws of the scene (one per breakable phase and strength).
     laws: Vec<SawTooth>,
-    /// Which law each real particle follows (`None`: never fails) and its undamaged E (Pa).
+    /// Which law each real particle follows (`None`: never fails).
     law_of: Vec<Option<u16>>,
-    youngs_pa: Vec<f64>,
     /// The present tooth of each real particle.
     tooth: Vec<u16>,
     /// Energy dissipated so far (J per m of thickness).
@@ -401,11 +400,15 @@ impl Simulation {
         let mut mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
             Mechanics::new(&particles, &neighbours, &kernel, &phases, &config.materials, config.alpha, config.mechanics)
         });
-        if let (Shape::Strip(strip), Some(m)) = (config.shape, mechanics.as_mut()) {
-            m.set_fixed(strip_grips(&particles, &strip));
+        let grips = match config.shape {
+            Shape::Strip(strip) => Some(strip_grips(&particles, &strip)),
+            _ => None,
+        };
+        if let (Some(grips), Some(m)) = (&grips, mechanics.as_mut()) {
+            m.set_fixed(held_components(&particles, grips));
         }
         let fracture = if config.effects.contains(Effect::Cracking) {
-            let state = fracture_state(&config, &particles, &phases)?;
+            let state = fracture_state(&config, &particles, &phases, grips.as_deref())?;
             if config.fracture.model == CrackModel::CrackBand {
                 if let Some(m) = mechanics.as_mut() {
                     m.set_pair_rule(PairRule::Visibility);
@@ -777,7 +780,8 @@ impl Simulation {
                 for &i in &released {
                     let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles soften") as usize];
                     let k = fracture.tooth[i] as usize;
-                    fracture.dissipated_j_per_m += law.remaining_energy_density(k, fracture.youngs_pa[i]) * volume;
+                    let youngs = self.config.materials.of(self.phases[i]).youngs_modulus_pa;
+                    fracture.dissipated_j_per_m += law.remaining_energy_density(k, youngs) * volume;
                     fracture.tooth[i] = law.teeth() as u16;
                     self.strength_pa[i] = None;
                     changes.push((i, 0.0));
@@ -786,7 +790,7 @@ impl Simulation {
                 for &i in &failing {
                     let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles fail") as usize];
                     let k = fracture.tooth[i] as usize;
-                    let youngs = fracture.youngs_pa[i];
+                    let youngs = self.config.materials.of(self.phases[i]).youngs_modulus_pa;
                     let sigma1 = mechanics::max_principal(m.stress()[i]);
                     fracture.dissipated_j_per_m += law.drop_energy_density(k, sigma1, youngs) * volume;
                     fracture.tooth[i] += 1;
@@ -816,15 +820,21 @@ impl Simulation {
     }
 }
 
-/// The grips of a strip: u_x = 0 on every particle within `grip_m` of an end, u_y = 0 on the
-/// one grip particle of the left end nearest the axis (it removes the lateral translation
-/// without restraining the lateral shrinkage).
-fn strip_grips(particles: &ParticleSet, strip: &StripConfig) -> Vec<[bool; 2]> {
+/// Which real particles of a strip are in its grips (its end columns and every particle within
+/// `grip_m` of them).
+fn strip_grips(particles: &ParticleSet, strip: &StripConfig) -> Vec<bool> {
     let n = particles.n_real;
     let end = particles.x[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let gripped = |i: usize| strip.grips(particles.x[i], end);
-    let mut fixed: Vec<[bool; 2]> = (0..n).map(|i| [gripped(i), false]).collect();
-    let pin = (0..n).filter(|&i| gripped(i) && particles.x[i] < 0.0).min_by(|&a, &b| {
+    (0..n).map(|i| strip.grips(particles.x[i], end)).collect()
+}
+
+/// The displacement components the grips hold: u_x = 0 on every grip particle, u_y = 0 on the
+/// one grip particle of the left end nearest the axis (it removes the lateral translation
+/// without restraining the lateral shrinkage).
+fn held_components(particles: &ParticleSet, grips: &[bool]) -> Vec<[bool; 2]> {
+    let n = grips.len();
+    let mut fixed: Vec<[bool; 2]> = grips.iter().map(|&g| [g, false]).collect();
+    let pin = (0..n).filter(|&i| grips[i] && particles.x[i] < 0.0).min_by(|&a, &b| {
         let key = |i: usize| (particles.y[i].abs(), particles.x[i]);
         key(a).partial_cmp(&key(b)).expect("finite positions")
     });
@@ -835,20 +845,20 @@ fn strip_grips(particles: &ParticleSet, strip: &StripConfig) -> Vec<[bool; 2]> {
 }
 
 /// The saw-tooth laws of a scene's breakable particles: one per phase, and per strength factor
-/// of a strip's weaker zone (docs/model.md §7).
+/// of a strip's weaker zone (docs/model.md §7). Particles in `grips` never fail.
 fn fracture_state(
     config: &SimulationConfig,
     particles: &ParticleSet,
     phases: &[Phase],
+    grips: Option<&[bool]>,
 ) -> Result<FractureState, SetupError> {
     let n = particles.n_real;
     let mut keys: Vec<(Phase, u64)> = Vec::new();
     let mut laws = Vec::new();
     let mut law_of = Vec::with_capacity(n);
-    let end = particles.x[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
     for i in 0..n {
         let m = config.materials.of(phases[i]);
-        let gripped = matches!(config.shape, Shape::Strip(s) if s.grips(particles.x[i], end));
+        let gripped = grips.is_some_and(|g| g[i]);
         let (Some(ft), false) = (m.tensile_strength_pa, gripped) else {
             law_of.push(None);
             continue;
@@ -879,6 +889,5 @@ fn fracture_state(
         };
         law_of.push(Some(index as u16));
     }
-    let youngs_pa = phases[..n].iter().map(|&p| config.materials.of(p).youngs_modulus_pa).collect();
-    Ok(FractureState { laws, law_of, youngs_pa, tooth: vec![0; n], dissipated_j_per_m: 0.0 })
+    Ok(FractureState { laws, law_of, tooth: vec![0; n], dissipated_j_per_m: 0.0 })
 }

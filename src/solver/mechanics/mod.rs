@@ -157,8 +157,6 @@ struct Topology {
     pos: Vec<[f64; 2]>,
     elastic: Vec<Elastic>,
     youngs: Vec<f64>,
-    /// Undamaged Young's modulus of each particle.
-    base_youngs: Vec<f64>,
 }
 
 impl Topology {
@@ -207,8 +205,9 @@ pub(super) struct Model {
 /// The pair activities of a model's current state, from its fields (so that the operator can
 /// be rebuilt while they are borrowed).
 fn activity<'a>(intact: &'a [bool], stiffness: &'a [f64], visibility: Option<&'a Visibility>) -> PairActivity<'a> {
-    let whole = stiffness.iter().all(|&s| s == 1.0);
-    PairActivity { intact, visible: visibility.map(|v| (stiffness, v)), lattice_exact: visibility.is_none() || whole }
+    // (The seed's rule never leaves the lattice masks; only the crack band's damage does.)
+    let lattice_exact = visibility.is_none() || stiffness.iter().all(|&s| s == 1.0);
+    PairActivity { intact, visible: visibility.map(|v| (stiffness, v)), lattice_exact }
 }
 
 impl Model {
@@ -275,8 +274,9 @@ pub struct Mechanics {
     u: Vec<[f64; 2]>,
     /// The α(h0 − h) at the last solve, for the re-solve test.
     solved_strain: Vec<f64>,
-    /// The undamaged elastic constants of each particle.
+    /// The undamaged elastic constants and Young's modulus of each particle.
     base_elastic: Vec<Elastic>,
+    base_youngs: Vec<f64>,
     /// The present shrinkage strain α(h0 − h) of each particle.
     shrinkage_strain: Vec<f64>,
     /// Stress [xx, yy, xy] (Pa) of the last solve.
@@ -338,13 +338,13 @@ impl Mechanics {
             pos: (0..n).map(|i| [particles.x[i], particles.y[i]]).collect(),
             elastic: elastic.clone(),
             youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
-            base_youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
         };
         let stencil = lattice::LatticeStencil::detect(&topo);
         if let Some(st) = &stencil {
             st.snap(&mut topo);
         }
         let tl = TotalLagrangian::new(&topo, options.hourglass, stencil);
+        let base_youngs = topo.youngs.clone();
         let model = Model {
             mat: Materials { elastic: elastic.clone(), shrinkage_stress: vec![0.0; n] },
             density: phases[..n].iter().map(|&p| materials.of(p).density_kg_m3).collect(),
@@ -368,6 +368,7 @@ impl Mechanics {
             u: vec![[0.0; 2]; n],
             solved_strain: vec![0.0; n],
             base_elastic: elastic,
+            base_youngs,
             shrinkage_strain: vec![0.0; n],
             stress: vec![[0.0; 3]; n],
         }
@@ -501,7 +502,7 @@ impl Mechanics {
             let e = Elastic { lambda: s * b.lambda, mu: s * b.mu, bulk: s * b.bulk };
             m.mat.elastic[i] = e;
             m.topo.elastic[i] = e;
-            m.topo.youngs[i] = s * m.topo.base_youngs[i];
+            m.topo.youngs[i] = s * self.base_youngs[i];
             m.tl.set_moduli(i, e.lambda, e.mu);
             // σ_s = 3Kα(h0 − h) scales with K.
             m.mat.shrinkage_stress[i] = 3.0 * e.bulk * self.shrinkage_strain[i];

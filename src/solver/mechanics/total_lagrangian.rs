@@ -84,8 +84,9 @@ pub(super) struct TotalLagrangian {
 pub(super) struct PairActivity<'a> {
     /// η of each particle: intact or failed.
     pub(super) intact: &'a [bool],
-    /// The crack-band model's rule (docs/model.md §7.2): η_ij = the weakest stiffness factor on
-    /// the pair's segment, ends included. `None`: the seed's η_ij = η_i η_j.
+    /// The crack-band model's rule (docs/model.md §7.2): η_ij = the square of the weakest
+    /// stiffness factor on the pair's segment, ends included ([`Visibility::factor`]). `None`:
+    /// the seed's η_ij = η_i η_j.
     pub(super) visible: Option<(&'a [f64], &'a Visibility)>,
     /// Whether the lattice masks represent the activities (no partly damaged particle and no
     /// pair cut between its ends).
