@@ -97,16 +97,32 @@ impl Band {
 
 /// D1's crack metrics at dx = 1 mm stay within the spread the random structure gives them.
 /// The bands were measured once over seeds 1–6 (`workbench --preset D1 --set geometry.dx_mm=1
-/// --set seed=K --summary …`, the final step of each): failed fraction 0.1279 ± 0.0119, cracks
-/// 38.0 ± 3.1, length 964 ± 98 mm, dominant 10.67 ± 0.82. A change of the fracture model will
-/// move them (issue 13): re-measure the bands then, keep the mechanism.
+/// --set seed=K --summary …`, the final step of each): failed fraction 0.1277 ± 0.0122, cracks
+/// 53.3 ± 6.8, length 991 ± 96 mm, dominant 10.5 ± 1.5. Re-measured when a crack came to count
+/// from 1 mm instead of 2 dx (the two-particle cracks at dx = 1 mm count now) and the ITZ became
+/// 0.5 mm thick (at dx = 1 mm half of the first layer); before, 0.1279 ± 0.0119, 38.0 ± 3.1
+/// cracks, 964 ± 98 mm, 10.67 ± 0.82. A change of the fracture model will move them
+/// (issue 13): re-measure the bands then, keep the mechanism.
 #[test]
 fn d1_crack_metrics_at_1_mm_stay_in_their_seed_bands() {
-    let mut sim = Simulation::new(common::config("D1", &["geometry.dx_mm=1"])).unwrap();
+    check_d1_bands_at_1_mm(&[]);
+}
+
+/// docs/model.md §1, §7.6: the lattice turned by 30° against the scene (the aggregates and the
+/// disk where they were) gives crack metrics within the spread of the random structure at 0°.
+#[test]
+fn d1_on_a_lattice_turned_by_30_degrees_stays_in_the_seed_bands() {
+    check_d1_bands_at_1_mm(&["geometry.lattice_angle_deg=30"]);
+}
+
+fn check_d1_bands_at_1_mm(sets: &[&str]) {
+    let sets: Vec<&str> = ["geometry.dx_mm=1"].into_iter().chain(sets.iter().copied()).collect();
+    let mut sim = Simulation::new(common::config("D1", &sets)).unwrap();
     while sim.step().unwrap().is_some() {}
     let m = sim.metrics();
-    Band { name: "failed fraction", mean: 0.127873, sd: 0.0118831 }.check(m.failed_fraction.unwrap());
-    Band { name: "crack count", mean: 38.0, sd: 3.09839 }.check(m.crack_count.unwrap() as f64);
-    Band { name: "crack length (mm)", mean: 964.36, sd: 97.8537 }.check(m.crack_length_mm.unwrap());
-    Band { name: "dominant cracks", mean: 10.6667, sd: 0.816497 }.check(m.dominant_cracks.unwrap() as f64);
+    println!("{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}", m.lattice_axis_share);
+    Band { name: "failed fraction", mean: 0.127661, sd: 0.012215 }.check(m.failed_fraction.unwrap());
+    Band { name: "crack count", mean: 53.3333, sd: 6.77249 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 990.857, sd: 95.6207 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 10.5, sd: 1.51658 }.check(m.dominant_cracks.unwrap() as f64);
 }

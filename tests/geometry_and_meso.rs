@@ -30,7 +30,7 @@ fn all_sixteen_schemes_reach_their_aggregate_fraction() {
         let config = common::config(&name, &[]);
         let started = Instant::now();
         let m = meso::generate(&config.meso, config.radius_m).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let phases = meso::assign_phases(&particles, &m, config.dx_m);
+        let phases = meso::assign_phases(&particles, &m, config.itz_thickness_m).phases;
         let aggregate = phases.iter().filter(|&&p| p == Phase::Aggregate).count() as f64 / particles.n_real as f64;
         let itz = phases.iter().filter(|&&p| p == Phase::Itz).count() as f64 / particles.n_real as f64;
         println!(
@@ -136,4 +136,39 @@ fn phases_follow_the_aggregates() {
     }
     let counts = sim.phase_counts();
     assert!(counts.iter().all(|&c| c > 0), "{counts:?}");
+}
+
+/// docs/model.md §2: the ITZ is a thickness, not a particle layer. D1's ITZ at its default
+/// 0.5 mm covers the same area at dx = 1, 0.5 and 0.25 mm (the seed's one layer at 0.5 mm),
+/// near that of the rings 0.5 mm thick around the aggregates; the seed's rule, one layer at
+/// every dx, halves it at each refinement.
+#[test]
+fn the_itz_covers_the_same_area_at_every_spacing() {
+    let config = common::config("D1", &[]);
+    let m = meso::generate(&config.meso, config.radius_m).unwrap();
+    let t = config.itz_thickness_m;
+    let rings: f64 =
+        m.aggregates.iter().map(|a| std::f64::consts::PI * ((a.radius + t).powi(2) - a.radius.powi(2))).sum();
+    let mut areas = Vec::new();
+    for dx in [1e-3, 0.5e-3, 0.25e-3] {
+        let p = ParticleSet::lattice_disk(config.radius_m, dx, 0.0);
+        let map = meso::assign_phases(&p, &m, t);
+        let area: f64 = map.itz_share.iter().sum::<f64>() * dx * dx;
+        let one_layer =
+            meso::assign_phases(&p, &m, dx).phases.iter().filter(|&&ph| ph == Phase::Itz).count() as f64 * dx * dx;
+        println!(
+            "dx {} mm: ITZ {:.1} mm² ({:.4} of the rings'); one layer at this dx {:.1} mm²",
+            dx * 1e3,
+            area * 1e6,
+            area / rings,
+            one_layer * 1e6
+        );
+        areas.push((area, one_layer));
+    }
+    for &(area, _) in &areas {
+        assert!((area / rings - 1.0).abs() < 0.03, "{area} against the rings' {rings}");
+    }
+    assert!((areas[0].0 / areas[2].0 - 1.0).abs() < 0.03);
+    // One layer per spacing: the ITZ at 1 mm is nearly four times that at 0.25 mm.
+    assert!(areas[0].1 / areas[2].1 > 3.0);
 }

@@ -143,3 +143,36 @@ fn radial_drying_with_the_seeds_formulation() {
     assert_within(&e, &b, "dynamic relaxation, dx = 1 mm");
     assert!(e.surface_hoop > 0.10, "{e:?}");
 }
+
+/// docs/model.md §1: turning the lattice against the scene (`geometry.lattice_angle_deg`)
+/// turns every pair's geometry with it, so a radial problem gives the same radial profile to
+/// solver precision, and the lattice form of the operator still finds its stencil.
+#[test]
+fn a_turned_lattice_gives_the_same_radial_drying() {
+    let run = |angle: &str| {
+        let set = ["aggregates.pa=0", "effects=[\"diffusion\"]", "geometry.dx_mm=1", angle];
+        let sim = Simulation::new(common::config("baseline", &set)).unwrap();
+        let mut m = sim.build_mechanics(options(MechanicsSolverKind::TotalLagrangianCg));
+        let c = sim.config();
+        let exact_h = DiskDrying::new(c.h0, c.h_boundary, 1e-3);
+        let p = sim.particles();
+        let h: Vec<f64> = (0..p.n_real).map(|i| exact_h.humidity(p.radius_of(i) / p.radius, 0.02)).collect();
+        m.set_humidity(&h, c.h0);
+        let report = m.solve();
+        assert!(report.converged, "{angle}: {report:?}, lattice form {}", m.lattice_operator());
+        (radial_drying_errors(&sim, &m, &exact_h, 0.02), m.lattice_operator())
+    };
+    let (aligned, _) = run("geometry.lattice_angle_deg=0");
+    let (turned, lattice_form) = run("geometry.lattice_angle_deg=30");
+    println!("aligned {aligned:?}\nturned  {turned:?}");
+    assert!(lattice_form, "the turned lattice fell back to the per-pair operator");
+    for (a, t) in [
+        (aligned.profile, turned.profile),
+        (aligned.surface_hoop, turned.surface_hoop),
+        (aligned.centre, turned.centre),
+        (aligned.rms, turned.rms),
+    ] {
+        // The CG tolerance (1e-8 relative residual) bounds the difference.
+        assert!((a - t).abs() < 1e-5, "{a} against {t}");
+    }
+}

@@ -200,3 +200,29 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
         "{text}"
     );
 }
+
+/// docs/model.md §1–2: the ITZ's thickness and the lattice's angle name their key and range.
+#[test]
+fn itz_thickness_and_lattice_angle_errors_name_the_key_and_the_range() {
+    let err = load_with(&["materials.itz.thickness_mm=0"]).unwrap_err();
+    assert!(
+        err.to_string().contains("`materials.itz.thickness_mm` = 0") && err.to_string().contains("0 < value"),
+        "{err}"
+    );
+    // D1's smallest aggregate is 2 mm across.
+    let err = load_with(&["materials.itz.thickness_mm=1.5"]).unwrap_err();
+    assert!(
+        err.to_string().contains("materials.itz.thickness_mm")
+            && err.to_string().contains("aggregates.d_min_mm / 2 = 1"),
+        "{err}"
+    );
+    let err = load_with(&["geometry.lattice_angle_deg=90"]).unwrap_err();
+    assert!(err.to_string().contains("geometry.lattice_angle_deg") && err.to_string().contains("value < 90"), "{err}");
+    let strip =
+        Preset::load(&common::presets_dir().join("strip.toml"), &[parse_set("geometry.lattice_angle_deg=30").unwrap()])
+            .unwrap_err();
+    assert!(
+        strip.to_string().contains("geometry.lattice_angle_deg") && strip.to_string().contains("\"strip\": 0"),
+        "{strip}"
+    );
+}

@@ -232,7 +232,12 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1]}}))
         "/stats/crack_length_mm",
         "/stats/crack_skeleton_mm",
         "/stats/damaged_fraction",
+        "/stats/cracked_fraction",
         "/stats/dissipated_energy_j_per_m",
+        "/stats/crack_width_mean_um",
+        "/stats/crack_width_max_um",
+        "/stats/radial_surface_share",
+        "/stats/lattice_axis_share",
         "/stats/dominant_cracks",
         "/stats/max_principal_stress_mpa",
     ] {

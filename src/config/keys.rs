@@ -72,6 +72,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("geometry.diameter_mm", real(1.0, 10_000.0, false, false), "disk diameter (mm)"),
     key("geometry.dx_mm", real(0.01, 50.0, false, false), "particle spacing (mm)"),
     key("geometry.h_over_dx", real(1.0, 3.0, false, false), "smoothing length over spacing"),
+    key("geometry.lattice_angle_deg", real(0.0, 90.0, false, true), "angle of the particle lattice's axes against the scene's x and y (degrees; the disk and the aggregates stay; docs/model.md §1)"),
     key("strip.length_mm", real(0.0, 10_000.0, true, false), "strip length (mm)"),
     key("strip.width_mm", real(0.0, 10_000.0, true, false), "strip width (mm), a whole number of spacings"),
     key("strip.grip_mm", real(0.0, 10_000.0, false, false), "gripped length beyond each end column (mm; 0: the end columns only)"),
@@ -100,6 +101,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("materials.itz.strength_mpa", real(0.0, 1000.0, true, false), "tensile strength (MPa)"),
     key("materials.itz.density_kg_m3", real(0.0, 100_000.0, true, false), "density (kg/m³)"),
     key("materials.itz.diffusivity_ratio", real(0.0, 1e6, true, false), "ITZ diffusivity / Dh"),
+    key("materials.itz.thickness_mm", real(0.0, 1000.0, true, false), "ITZ thickness around each aggregate (mm); a layer it fills in part blends ITZ and mortar (docs/model.md §2)"),
     key("materials.itz.gf_n_per_m", real(0.0, 100_000.0, true, false), "fracture energy G_f of the crack band (N/m)"),
     key("materials.aggregate.e_gpa", real(0.0, 1000.0, true, false), "Young's modulus (GPa)"),
     key("materials.aggregate.nu", real(0.0, 0.5, false, true), "Poisson's ratio"),
@@ -134,6 +136,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.teeth", Range::Integer { min: 2, max: 1000 }, "teeth of the crack band’s saw-tooth softening (one tooth cannot hold G_f)"),
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
+    key("cracks.min_length_mm", real(0.0, 1000.0, false, false), "a crack counts from this length of its spanning tree (mm)"),
     key("cracks.dominant_length_mm", real(0.0, 1000.0, true, false), "a crack at least this long is dominant (mm)"),
 ];
 

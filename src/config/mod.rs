@@ -284,6 +284,7 @@ impl Preset {
             shape,
             radius_m,
             dx_m: M_PER_MM * s.geometry.dx_mm,
+            lattice_angle_rad: s.geometry.lattice_angle_deg.to_radians(),
             h_over_dx: s.geometry.h_over_dx,
             kernel: n.kernel,
             meso: MesoConfig {
@@ -294,6 +295,7 @@ impl Preset {
                 max_attempts: s.aggregates.max_attempts,
             },
             materials,
+            itz_thickness_m: M_PER_MM * s.materials.itz.thickness_mm,
             humidity_field: s.drying.field,
             h0: s.drying.h0,
             h_boundary: s.drying.h_boundary,
@@ -329,6 +331,7 @@ impl Preset {
             },
             failure: FailureOptions { band: s.cracks.failure_band, max_rounds: s.cracks.max_rounds as usize },
             fracture: FractureConfig { model: s.cracks.model, teeth: s.cracks.teeth as usize },
+            min_crack_length_m: M_PER_MM * s.cracks.min_length_mm,
             dominant_crack_length_m: M_PER_MM * s.cracks.dominant_length_mm,
         }
     }

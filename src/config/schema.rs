@@ -87,12 +87,14 @@ pub struct Geometry {
     pub diameter_mm: f64,
     pub dx_mm: f64,
     pub h_over_dx: f64,
+    pub lattice_angle_deg: f64,
 }
 
 impl Default for Geometry {
     fn default() -> Self {
         // The seed's 100 mm disk at 0.5 mm spacing (31,417 particles); h = 1.3 dx assumed.
-        Geometry { shape: ShapeKind::Disk, diameter_mm: 100.0, dx_mm: 0.5, h_over_dx: 1.3 }
+        // The lattice along x and y, as the seed's.
+        Geometry { shape: ShapeKind::Disk, diameter_mm: 100.0, dx_mm: 0.5, h_over_dx: 1.3, lattice_angle_deg: 0.0 }
     }
 }
 
@@ -220,12 +222,16 @@ pub struct ItzKeys {
     pub density_kg_m3: f64,
     pub diffusivity_ratio: f64,
     pub gf_n_per_m: f64,
+    pub thickness_mm: f64,
 }
 
 impl Default for ItzKeys {
     fn default() -> Self {
         // G_f: 0.3–0.5 of mortar's for the weaker interface; half of it assumed (docs/model.md §7.1).
+        // Thickness: the seed's one particle layer at its 0.5 mm spacing (measured ITZs are
+        // 10–50 µm; the seed's layer is a coarse stand-in, docs/model.md §2).
         ItzKeys {
+            thickness_mm: 0.5,
             e_gpa: 24.0,
             nu: 0.2,
             strength_mpa: 1.0,
@@ -332,6 +338,7 @@ pub struct Cracks {
     pub teeth: u64,
     pub failure_band: f64,
     pub max_rounds: u64,
+    pub min_length_mm: f64,
     pub dominant_length_mm: f64,
 }
 
@@ -344,6 +351,8 @@ impl Default for Cracks {
             teeth: 10,
             failure_band: 0.05,
             max_rounds: 2_000,
+            // Two spacings of the seed's 0.5 mm lattice: a crack of three particles in a row.
+            min_length_mm: 1.0,
             dominant_length_mm: 10.0,
         }
     }

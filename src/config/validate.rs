@@ -150,6 +150,17 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             ),
         );
     }
+    let itz = scene.materials.itz.thickness_mm;
+    if a.pa > 0.0 && itz > 0.5 * a.d_min_mm {
+        return invalid(
+            "materials.itz.thickness_mm",
+            format!(
+                "= {} is thicker than the smallest aggregate's radius (allowed: 0 < thickness_mm ≤ aggregates.d_min_mm / 2 = {})",
+                number(itz),
+                number(0.5 * a.d_min_mm)
+            ),
+        );
+    }
     // Fewer than eight spacings across the disk leave no interior to speak of.
     const MIN_SPACINGS_ACROSS: f64 = 8.0;
     let dx = scene.geometry.dx_mm;
@@ -202,6 +213,17 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
 /// humidity, solved by CG with its grips, whose width is a whole number of spacings.
 fn check_strip(scene: &Scene) -> Result<(), PresetError> {
     let (st, dx) = (&scene.strip, scene.geometry.dx_mm);
+    for (key, value) in [("geometry.lattice_angle_deg", scene.geometry.lattice_angle_deg)] {
+        if value != 0.0 {
+            return invalid(
+                key,
+                format!(
+                    "= {}: the strip is cut along its lattice (allowed with geometry.shape = \"strip\": 0)",
+                    number(value)
+                ),
+            );
+        }
+    }
     if scene.aggregates.pa > 0.0 {
         return invalid(
             "aggregates.pa",

@@ -49,7 +49,7 @@ const PLOTS: &[Plot] = &[
     Plot { title: "Humidity (fraction)", series: &["/stats/mean_humidity"], needs: Needs::Always },
     Plot {
         title: "Failed and damaged fraction",
-        series: &["/stats/failed_fraction", "/stats/damaged_fraction"],
+        series: &["/stats/failed_fraction", "/stats/damaged_fraction", "/stats/cracked_fraction"],
         needs: Needs::Cracks,
     },
     Plot { title: "Dissipated energy (J/m)", series: &["/stats/dissipated_energy_j_per_m"], needs: Needs::Cracks },
@@ -57,6 +57,16 @@ const PLOTS: &[Plot] = &[
     Plot {
         title: "Crack length (mm)",
         series: &["/stats/crack_length_mm", "/stats/crack_skeleton_mm"],
+        needs: Needs::Cracks,
+    },
+    Plot {
+        title: "Crack width (µm)",
+        series: &["/stats/crack_width_mean_um", "/stats/crack_width_max_um"],
+        needs: Needs::Cracks,
+    },
+    Plot {
+        title: "Crack directions (share)",
+        series: &["/stats/radial_surface_share", "/stats/lattice_axis_share"],
         needs: Needs::Cracks,
     },
     Plot { title: "Max principal stress (MPa)", series: &["/stats/max_principal_stress_mpa"], needs: Needs::Stress },

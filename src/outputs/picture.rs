@@ -40,7 +40,10 @@ struct Layout {
 impl Layout {
     fn of(sim: &Simulation) -> Self {
         let p = sim.particles();
-        Layout { radius_m: p.radius, cell: ((p.dx / (2.0 * p.radius) * PANEL as f64).ceil() as i64).max(1) }
+        // A turned lattice's cells reach |cos θ| + |sin θ| spacings along x and y: no gaps.
+        let theta = p.frame.angle_rad();
+        let reach = p.dx * (theta.cos().abs() + theta.sin().abs());
+        Layout { radius_m: p.radius, cell: ((reach / (2.0 * p.radius) * PANEL as f64).ceil() as i64).max(1) }
     }
     /// Top-left corner of the cell of the particle at (x, y) in the panel starting at `left`.
     fn to_px(&self, x: f64, y: f64, left: usize) -> (i64, i64) {
@@ -89,7 +92,7 @@ pub fn render(sim: &Simulation, title: &str) -> Vec<u8> {
     if let Some(cracks) = sim.cracks_cached() {
         let half = cell / 2;
         for crack in &cracks.cracks {
-            for &(a, b) in &crack.segments {
+            for &(a, b) in &crack.skeleton_links {
                 let (pa, pb) =
                     (to_px(p.x[a as usize], p.y[a as usize], left_b), to_px(p.x[b as usize], p.y[b as usize], left_b));
                 canvas.line((pa.0 + half, pa.1 + half), (pb.0 + half, pb.1 + half), CRACK);

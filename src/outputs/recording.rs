@@ -350,7 +350,7 @@ impl Observer for RerunObserver {
                 let strips: Vec<[[f32; 2]; 2]> = cracks
                     .cracks
                     .iter()
-                    .flat_map(|c| c.segments.iter().map(|&(a, b)| [positions[a as usize], positions[b as usize]]))
+                    .flat_map(|c| c.skeleton_links.iter().map(|&(a, b)| [positions[a as usize], positions[b as usize]]))
                     .collect();
                 rec.log(
                     "/sim/cracks",
@@ -363,7 +363,12 @@ impl Observer for RerunObserver {
         for (path, value) in [
             ("/stats/failed_fraction", metrics.failed_fraction),
             ("/stats/damaged_fraction", metrics.damaged_fraction),
+            ("/stats/cracked_fraction", metrics.cracked_fraction),
             ("/stats/dissipated_energy_j_per_m", metrics.dissipated_energy_j_per_m),
+            ("/stats/crack_width_mean_um", metrics.crack_width_mean_um),
+            ("/stats/crack_width_max_um", metrics.crack_width_max_um),
+            ("/stats/radial_surface_share", metrics.radial_surface_share),
+            ("/stats/lattice_axis_share", metrics.lattice_axis_share),
             ("/stats/crack_count", metrics.crack_count.map(|c| c as f64)),
             ("/stats/crack_length_mm", metrics.crack_length_mm),
             ("/stats/crack_skeleton_mm", metrics.crack_skeleton_mm),

@@ -34,6 +34,16 @@ pub struct SummaryStep {
     pub damaged_fraction: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dissipated_energy_j_per_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cracked_fraction: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crack_width_mean_um: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crack_width_max_um: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub radial_surface_share: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lattice_axis_share: Option<f64>,
     /// Equilibria of the step, their iterations, and the worst relative residual.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub equilibria: Option<usize>,
@@ -57,6 +67,11 @@ impl From<&StepMetrics> for SummaryStep {
             max_principal_stress_mpa: m.max_principal_stress_mpa,
             damaged_fraction: m.damaged_fraction,
             dissipated_energy_j_per_m: m.dissipated_energy_j_per_m,
+            cracked_fraction: m.cracked_fraction,
+            crack_width_mean_um: m.crack_width_mean_um,
+            crack_width_max_um: m.crack_width_max_um,
+            radial_surface_share: m.radial_surface_share,
+            lattice_axis_share: m.lattice_axis_share,
             equilibria: m.equilibria,
             mechanics_iterations: m.mechanics_iterations,
             worst_residual: m.worst_residual,
@@ -122,12 +137,27 @@ impl Observer for SummaryObserver {
         Ok(())
     }
 
-    fn finish(&mut self, _sim: &Simulation, outcome: &RunOutcome) -> Result<()> {
+    fn finish(&mut self, sim: &Simulation, outcome: &RunOutcome) -> Result<()> {
         let t = &outcome.timing;
         let c = &outcome.counts;
         let mut doc = self.head.clone();
         doc.insert("status".into(), json!(outcome.status.word()));
         doc.insert("steps".into(), serde_json::to_value(&self.steps)?);
+        // The final crack pattern's directions against the lattice (docs/model.md §7.6).
+        if let Some(shape) = sim.crack_shape_cached() {
+            doc.insert(
+                "crack_shape".into(),
+                json!({
+                    "lattice_angle_deg": sim.particles().frame.angle_rad().to_degrees(),
+                    "bin_deg": crate::solver::crack_measures::BIN_DEG,
+                    "interior_mortar_skeleton_mm": shape.orientation_m.iter().map(|m| m * 1e3).collect::<Vec<_>>(),
+                    "on_lattice_axes": shape.on_lattice_axes,
+                    "surface_cracks": shape.surface_cracks,
+                    "radial_surface_cracks": shape.radial_surface_cracks,
+                    "surface_to_aggregate_cracks": shape.surface_to_aggregate_cracks,
+                }),
+            );
+        }
         doc.insert(
             "timing".into(),
             json!({

@@ -18,10 +18,19 @@ pub struct Crack {
     pub length_m: f64,
     /// Length of its skeleton (m).
     pub skeleton_m: f64,
+    /// Its skeleton particles, each with the skeleton length it carries (m).
+    pub skeleton: Vec<(u32, f64)>,
+    /// The links of its skeleton (particle index pairs): the crack's centre line, as drawn.
+    pub skeleton_links: Vec<(u32, u32)>,
     /// Contains a particle of the outermost layer (within one spacing of r = R).
     pub reaches_surface: bool,
+    /// At least the counting length, and at least the dominant length.
+    pub counted: bool,
+    pub dominant: bool,
     /// Contains an ITZ particle or borders one.
     pub touches_itz: bool,
+    /// Borders an aggregate particle (the ring's core included).
+    pub touches_aggregate: bool,
 }
 
 /// Crack metrics of one state (docs/model.md §7).
@@ -129,36 +138,49 @@ pub fn analyse(
                 segments: Vec::new(),
                 length_m: 0.0,
                 skeleton_m: 0.0,
+                skeleton: Vec::new(),
+                skeleton_links: Vec::new(),
                 reaches_surface: false,
+                counted: false,
+                dominant: false,
                 touches_itz: false,
+                touches_aggregate: false,
             });
             analysis.cracks.len() - 1
         });
         let crack = &mut analysis.cracks[k];
         crack.particles.push(i);
         crack.reaches_surface |= particles.radius_of(i as usize) > surface;
-        crack.touches_itz |= phases[i as usize] == Phase::Itz
-            || adjacency.of(i as usize).iter().any(|&j| (j as usize) < n && phases[j as usize] == Phase::Itz);
+        let borders =
+            |phase: Phase| adjacency.of(i as usize).iter().any(|&j| (j as usize) < n && phases[j as usize] == phase);
+        crack.touches_itz |= phases[i as usize] == Phase::Itz || borders(Phase::Itz);
+        crack.touches_aggregate |= borders(Phase::Aggregate);
     }
     for (d, a, b) in tree {
         let k = index_of_root[&sets.find(a)];
         analysis.cracks[k].segments.push((a, b));
         analysis.cracks[k].length_m += d;
     }
-    for (i, length) in skeleton_lengths(particles, &failed_list) {
+    let skeleton = skeleton_of(particles, &failed_list);
+    for (i, length) in skeleton.points {
         let k = index_of_root[&sets.find(i)];
         analysis.cracks[k].skeleton_m += length;
+        analysis.cracks[k].skeleton.push((i, length));
+    }
+    for (a, b) in skeleton.links {
+        let k = index_of_root[&sets.find(a)];
+        analysis.cracks[k].skeleton_links.push((a, b));
     }
     analysis.cracks.sort_by(|a, b| b.length_m.total_cmp(&a.length_m).then(a.particles[0].cmp(&b.particles[0])));
-    for c in &analysis.cracks {
-        if c.length_m >= min_length_m * (1.0 - 1e-9) {
+    for c in &mut analysis.cracks {
+        c.counted = c.length_m >= min_length_m * (1.0 - 1e-9);
+        c.dominant = c.length_m >= dominant_length_m * (1.0 - 1e-9);
+        if c.counted {
             analysis.count += 1;
             analysis.total_length_m += c.length_m;
             analysis.total_skeleton_m += c.skeleton_m;
         }
-        if c.length_m >= dominant_length_m * (1.0 - 1e-9) {
-            analysis.dominant += 1;
-        }
+        analysis.dominant += c.dominant as usize;
     }
     analysis.longest_m = analysis.cracks.first().map_or(0.0, |c| c.length_m);
     analysis
@@ -168,15 +190,15 @@ pub fn analyse(
 /// keeps the set's connectivity and its end points), and the length each skeleton particle
 /// contributes: half of each link to a skeleton neighbour, dx across a side, √2 dx across a
 /// corner unless the two side neighbours between them carry the link already.
-fn skeleton_lengths(particles: &ParticleSet, failed: &[u32]) -> Vec<(u32, f64)> {
+fn skeleton_of(particles: &ParticleSet, failed: &[u32]) -> Skeleton {
     let dx = particles.dx;
-    let (x0, y0) = failed.iter().fold((f64::INFINITY, f64::INFINITY), |(x, y), &i| {
-        (x.min(particles.x[i as usize]), y.min(particles.y[i as usize]))
-    });
-    let cell = |i: u32| {
-        let i = i as usize;
-        (((particles.x[i] - x0) / dx).round() as usize + 1, ((particles.y[i] - y0) / dx).round() as usize + 1)
+    // Cells on the lattice, in its own axes.
+    let at = |i: u32| {
+        let [u, v] = particles.lattice_coords(i as usize);
+        (u.round() as i64, v.round() as i64)
     };
+    let (x0, y0) = failed.iter().fold((i64::MAX, i64::MAX), |(x, y), &i| (x.min(at(i).0), y.min(at(i).1)));
+    let cell = |i: u32| ((at(i).0 - x0) as usize + 1, (at(i).1 - y0) as usize + 1);
     let (mut w, mut h) = (0, 0);
     for &i in failed {
         let (cx, cy) = cell(i);
@@ -219,24 +241,41 @@ fn skeleton_lengths(particles: &ParticleSet, failed: &[u32]) -> Vec<(u32, f64)> 
         }
     }
     let diagonal = std::f64::consts::SQRT_2 * dx;
-    (0..w * h)
-        .filter(|&c| on[c])
-        .map(|c| {
-            let p = ring(&on, c);
-            let mut length = 0.0;
-            for k in 0..8 {
-                if !p[k] {
-                    continue;
-                }
-                if k % 2 == 0 {
-                    length += 0.5 * dx;
-                } else if !p[k - 1] && !p[(k + 1) % 8] {
-                    length += 0.5 * diagonal;
-                }
+    // Offsets of P2 … P9 in cells, to name the linked neighbour.
+    let step = [-(w as isize), -(w as isize) + 1, 1, w as isize + 1, w as isize, w as isize - 1, -1, -(w as isize) - 1];
+    let mut skeleton = Skeleton::default();
+    for c in (0..w * h).filter(|&c| on[c]) {
+        let p = ring(&on, c);
+        let mut length = 0.0;
+        for k in 0..8 {
+            if !p[k] {
+                continue;
             }
-            (owner[c], length)
-        })
-        .collect()
+            let linked = if k % 2 == 0 {
+                length += 0.5 * dx;
+                true
+            } else if !p[k - 1] && !p[(k + 1) % 8] {
+                length += 0.5 * diagonal;
+                true
+            } else {
+                false
+            };
+            let other = (c as isize + step[k]) as usize;
+            if linked && other > c {
+                skeleton.links.push((owner[c], owner[other]));
+            }
+        }
+        skeleton.points.push((owner[c], length));
+    }
+    skeleton
+}
+
+/// A skeleton on the lattice: its particles with the length each contributes, and the links
+/// between neighbouring skeleton particles that carry that length.
+#[derive(Default)]
+struct Skeleton {
+    points: Vec<(u32, f64)>,
+    links: Vec<(u32, u32)>,
 }
 
 #[cfg(test)]
@@ -249,7 +288,7 @@ mod tests {
         let p = ParticleSet::lattice_disk(20e-3, dx, 0.0);
         let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * dx);
         let none = MesoStructure { aggregates: vec![], area_fraction: 0.0, attempts: 0 };
-        let phases = assign_phases(&p, &none, dx);
+        let phases = assign_phases(&p, &none, dx).phases;
         (p, adjacency, phases)
     }
 

@@ -3,7 +3,56 @@
 //! Real particles sit on the square lattice (i·dx, j·dx) with i² + j² ≤ (R/dx)²; at R = 50 mm
 //! and dx = 0.5 mm that is the Gauss circle number N(100) = 31,417, the seed's particle count.
 //! Boundary (ghost) particles continue the lattice outside r = R; they carry the boundary
-//! humidity and take no part in the mechanics.
+//! humidity and take no part in the mechanics. The lattice may be turned against the scene by
+//! `geometry.lattice_angle_deg` (docs/model.md §1): the disk and the aggregates stay where they
+//! are, the lattice's axes make the angle θ with x and y.
+
+/// The orientation of the particle lattice in the scene: its axes turned by θ from x and y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatticeFrame {
+    angle_rad: f64,
+    cos: f64,
+    sin: f64,
+}
+
+impl LatticeFrame {
+    /// The lattice along the scene's axes.
+    pub const ALIGNED: LatticeFrame = LatticeFrame { angle_rad: 0.0, cos: 1.0, sin: 0.0 };
+
+    pub fn turned(angle_rad: f64) -> Self {
+        if angle_rad == 0.0 {
+            return Self::ALIGNED;
+        }
+        LatticeFrame { angle_rad, cos: angle_rad.cos(), sin: angle_rad.sin() }
+    }
+
+    /// θ (rad).
+    pub fn angle_rad(&self) -> f64 {
+        self.angle_rad
+    }
+
+    pub fn is_aligned(&self) -> bool {
+        self.angle_rad == 0.0
+    }
+
+    /// A scene vector in the lattice's axes (turned by −θ).
+    #[inline]
+    pub fn to_lattice(&self, v: [f64; 2]) -> [f64; 2] {
+        if self.is_aligned() {
+            return v;
+        }
+        [self.cos * v[0] + self.sin * v[1], -self.sin * v[0] + self.cos * v[1]]
+    }
+
+    /// A lattice vector in the scene's axes (turned by θ).
+    #[inline]
+    pub fn to_scene(&self, v: [f64; 2]) -> [f64; 2] {
+        if self.is_aligned() {
+            return v;
+        }
+        [self.cos * v[0] - self.sin * v[1], self.sin * v[0] + self.cos * v[1]]
+    }
+}
 
 /// Positions of all particles, real first (`0..n_real`), then boundary (`n_real..`).
 #[derive(Clone, Debug)]
@@ -20,12 +69,20 @@ pub struct ParticleSet {
     pub radius: f64,
     /// Thickness of the boundary ring beyond R (m); 0 when there is none.
     pub ring_thickness: f64,
+    /// The lattice's orientation in the scene.
+    pub frame: LatticeFrame,
 }
 
 impl ParticleSet {
     /// Builds the lattice disk of `radius` with spacing `dx`, plus a ring of boundary particles
     /// reaching `ring_thickness` beyond the surface (0 for none).
     pub fn lattice_disk(radius: f64, dx: f64, ring_thickness: f64) -> Self {
+        Self::turned_lattice_disk(radius, dx, ring_thickness, LatticeFrame::ALIGNED)
+    }
+
+    /// The lattice disk with the lattice turned by `frame`: a disk is the same set of lattice
+    /// points in any orientation, so the points are found on the lattice and then turned.
+    pub fn turned_lattice_disk(radius: f64, dx: f64, ring_thickness: f64, frame: LatticeFrame) -> Self {
         let n_r = radius / dx;
         let outer = (radius + ring_thickness) / dx;
         let reach = outer.ceil() as i64 + 1;
@@ -37,19 +94,20 @@ impl ParticleSet {
         let mut by = Vec::new();
         for j in -reach..=reach {
             for i in -reach..=reach {
+                let [px, py] = frame.to_scene([i as f64 * dx, j as f64 * dx]);
                 if inside(i, j, n_r) {
-                    x.push(i as f64 * dx);
-                    y.push(j as f64 * dx);
+                    x.push(px);
+                    y.push(py);
                 } else if ring_thickness > 0.0 && inside(i, j, outer) {
-                    bx.push(i as f64 * dx);
-                    by.push(j as f64 * dx);
+                    bx.push(px);
+                    by.push(py);
                 }
             }
         }
         let n_real = x.len();
         x.extend(bx);
         y.extend(by);
-        ParticleSet { x, y, n_real, dx, radius, ring_thickness }
+        ParticleSet { x, y, n_real, dx, radius, ring_thickness, frame }
     }
 
     /// The lattice strip of docs/model.md §7.4: particles at (i·dx, (j + ½)·dx − W/2) with
@@ -69,7 +127,7 @@ impl ParticleSet {
             }
         }
         let n_real = x.len();
-        ParticleSet { x, y, n_real, dx, radius: 0.5 * length, ring_thickness: 0.0 }
+        ParticleSet { x, y, n_real, dx, radius: 0.5 * length, ring_thickness: 0.0, frame: LatticeFrame::ALIGNED }
     }
 
     /// Total particle count, real and boundary.
@@ -99,6 +157,13 @@ impl ParticleSet {
     pub fn is_real(&self, i: usize) -> bool {
         i < self.n_real
     }
+
+    /// Particle `i`'s position in lattice spacings along the lattice's axes (whole numbers
+    /// on the disk's lattice, up to rounding).
+    pub fn lattice_coords(&self, i: usize) -> [f64; 2] {
+        let [u, v] = self.frame.to_lattice([self.x[i], self.y[i]]);
+        [u / self.dx, v / self.dx]
+    }
 }
 
 #[cfg(test)]
@@ -125,6 +190,22 @@ mod tests {
             assert!((top + 0.5 * dx - 0.005).abs() < 1e-12, "dx {dx}: top row at {top}");
             assert!(p.x.iter().all(|x| x.abs() <= 0.025 + 1e-12));
         }
+    }
+
+    #[test]
+    fn a_turned_lattice_is_the_same_disk_turned() {
+        let aligned = ParticleSet::lattice_disk(0.01, 0.001, 0.003);
+        let frame = LatticeFrame::turned(30f64.to_radians());
+        let turned = ParticleSet::turned_lattice_disk(0.01, 0.001, 0.003, frame);
+        assert_eq!((aligned.n_real, aligned.len()), (turned.n_real, turned.len()));
+        for i in 0..aligned.len() {
+            assert!((aligned.radius_of(i) - turned.radius_of(i)).abs() < 1e-15);
+            let [u, v] = turned.lattice_coords(i);
+            assert!((u - aligned.x[i] / 0.001).abs() < 1e-9 && (v - aligned.y[i] / 0.001).abs() < 1e-9);
+        }
+        // The point one spacing along the lattice's first axis lies at 30° in the scene.
+        let k = (0..turned.len()).find(|&i| aligned.x[i] == 0.001 && aligned.y[i] == 0.0).unwrap();
+        assert!((turned.y[k].atan2(turned.x[k]).to_degrees() - 30.0).abs() < 1e-9);
     }
 
     #[test]

@@ -140,33 +140,55 @@ pub fn generate(config: &MesoConfig, radius: f64) -> Result<MesoStructure, MesoE
     Ok(MesoStructure { aggregates, area_fraction: placed_area / disk_area, attempts })
 }
 
-/// The phase of each real particle: aggregate inside a circle, ITZ within `itz_width` of an
-/// aggregate surface ("a circle of particles around the aggregate", seed §3.1), mortar elsewhere.
-/// Boundary particles get `Mortar`; they carry humidity only.
-pub fn assign_phases(particles: &ParticleSet, meso: &MesoStructure, itz_width: f64) -> Vec<Phase> {
-    (0..particles.len())
+/// The phase of every particle and, for the ITZ particles, the share of their layer that the
+/// interface fills (docs/model.md §2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseMap {
+    pub phases: Vec<Phase>,
+    /// 1 for a particle wholly in the ITZ, between 0 and 1 for one whose layer the ITZ fills in
+    /// part (its properties are blended with the mortar's), 0 for every other particle.
+    pub itz_share: Vec<f64>,
+}
+
+/// The phases: aggregate inside a circle, mortar elsewhere, and between them an ITZ
+/// `itz_thickness` thick ("a circle of particles around the aggregate", seed §3.1). The ITZ is
+/// counted in particle layers: the particles whose gap d to the nearest aggregate surface lies
+/// in ((k − 1) dx, k dx] form layer k, which the ITZ fills to the share
+/// clamp(t/dx − (k − 1), 0, 1). At t = dx that is the seed's one layer, whole; at t = dx/2 the
+/// first layer half; at t = 2 dx two layers. Particles with any share are ITZ (its strength and
+/// fracture energy). Boundary particles get `Mortar`; they carry humidity only.
+pub fn assign_phases(particles: &ParticleSet, meso: &MesoStructure, itz_thickness: f64) -> PhaseMap {
+    let dx = particles.dx;
+    let (phases, itz_share) = (0..particles.len())
         .into_par_iter()
         .map(|i| {
             if !particles.is_real(i) {
-                return Phase::Mortar;
+                return (Phase::Mortar, 0.0);
             }
             let (px, py) = (particles.x[i], particles.y[i]);
             let mut nearest_gap = f64::INFINITY;
             for a in &meso.aggregates {
                 let d = ((px - a.x).powi(2) + (py - a.y).powi(2)).sqrt() - a.radius;
                 if d <= 0.0 {
-                    return Phase::Aggregate;
+                    return (Phase::Aggregate, 0.0);
                 }
                 nearest_gap = nearest_gap.min(d);
             }
-            if nearest_gap <= itz_width * (1.0 + 1e-9) {
-                Phase::Itz
+            // The layer, with a relative tolerance so that a gap of exactly k·dx is layer k.
+            let layer = (nearest_gap / dx * (1.0 - 1e-9)).ceil().max(1.0);
+            let share = (itz_thickness / dx - (layer - 1.0)).clamp(0.0, 1.0);
+            if share > ITZ_SHARE_FLOOR {
+                (Phase::Itz, share)
             } else {
-                Phase::Mortar
+                (Phase::Mortar, 0.0)
             }
         })
-        .collect()
+        .unzip();
+    PhaseMap { phases, itz_share }
 }
+
+/// A layer the ITZ fills to less than this share stays mortar (absorbs the rounding of t/dx).
+const ITZ_SHARE_FLOOR: f64 = 1e-9;
 
 #[cfg(test)]
 mod tests {
@@ -181,6 +203,31 @@ mod tests {
         let m = generate(&config(0.0, 2.0, 20.0, 1), 0.05).unwrap();
         assert!(m.aggregates.is_empty());
         assert_eq!(m.area_fraction, 0.0);
+    }
+
+    /// The ITZ fills t/dx of the layers, in whole layers and one part: at t = dx the seed's one
+    /// layer, and an ITZ area (Σ share · dx²) that of the ring t thick, whatever dx.
+    #[test]
+    fn the_itz_is_a_thickness_not_a_layer() {
+        let one = MesoStructure {
+            aggregates: vec![Aggregate { x: 0.0003, y: -0.0002, radius: 0.006 }],
+            area_fraction: 0.0,
+            attempts: 0,
+        };
+        for (dx, t) in [(0.5e-3, 0.5e-3), (1e-3, 0.5e-3), (0.25e-3, 0.5e-3), (0.25e-3, 0.3e-3), (0.5e-3, 1.2e-3)] {
+            let p = ParticleSet::lattice_disk(0.02, dx, 0.0);
+            let map = assign_phases(&p, &one, t);
+            let area: f64 = map.itz_share.iter().sum::<f64>() * dx * dx;
+            let partial = map.itz_share.iter().filter(|&&s| s > 0.0 && s < 1.0).count();
+            let ring = PI * ((0.006 + t).powi(2) - 0.006f64.powi(2));
+            println!("dx {dx}, t {t}: ITZ area / ring's {:.4}, {partial} blended", area / ring);
+            // The lattice's layers follow a circle only on average: 5 %.
+            assert!((area / ring - 1.0).abs() < 0.05, "dx {dx}, t {t}: {}", area / ring);
+            assert_eq!(partial > 0, (t / dx).fract() > 1e-9, "dx {dx}, t {t}");
+            for (i, &s) in map.itz_share.iter().enumerate() {
+                assert_eq!(map.phases[i] == Phase::Itz, s > 0.0);
+            }
+        }
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! A new physics is one more [`Effect`]: its stage is built in [`Simulation::new`] only when
 //! the scene names it, and stepped in [`Simulation::step`].
 
+pub mod crack_measures;
 pub mod cracks;
 pub mod diffusion;
 pub mod failure;
@@ -26,15 +27,16 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
+use crack_measures::CrackShape;
 use cracks::CrackAnalysis;
 use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport};
 use failure::FailureOptions;
 use fracture::{CrackModel, SawTooth, SawToothError};
-use geometry::ParticleSet;
+use geometry::{LatticeFrame, ParticleSet};
 use kernel::{Kernel, KernelKind};
-use materials::Materials;
+use materials::{Materials, PhaseMaterial};
 use mechanics::{Mechanics, MechanicsOptions, PairRule, SolveReport};
-use meso::{MesoConfig, MesoError, MesoStructure, Phase};
+use meso::{MesoConfig, MesoError, MesoStructure, Phase, PhaseMap};
 use neighbours::NeighbourList;
 
 /// One physics a scene may compute (docs/model.md §8); each needs the one before it.
@@ -149,11 +151,15 @@ pub struct SimulationConfig {
     pub radius_m: f64,
     /// Lattice spacing (m).
     pub dx_m: f64,
+    /// Angle of the lattice's axes against the scene's (rad); the disk's lattice only.
+    pub lattice_angle_rad: f64,
     /// Smoothing length over spacing.
     pub h_over_dx: f64,
     pub kernel: KernelKind,
     pub meso: MesoConfig,
     pub materials: Materials,
+    /// Thickness of the ITZ around each aggregate (m; docs/model.md §2).
+    pub itz_thickness_m: f64,
     pub humidity_field: HumidityField,
     /// Initial relative humidity h0.
     pub h0: f64,
@@ -170,6 +176,8 @@ pub struct SimulationConfig {
     pub mechanics: MechanicsOptions,
     pub failure: FailureOptions,
     pub fracture: FractureConfig,
+    /// A crack counts from this spanning-tree length (m; docs/model.md §7, 1 mm).
+    pub min_crack_length_m: f64,
     /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
     pub dominant_crack_length_m: f64,
 }
@@ -245,6 +253,17 @@ pub struct StepMetrics {
     /// has dissipated so far per metre of thickness (J/m), with `cracking`.
     pub damaged_fraction: Option<f64>,
     pub dissipated_energy_j_per_m: Option<f64>,
+    /// Share of the real particles cracked through (s = 0; under the strength law, failed).
+    pub cracked_fraction: Option<f64>,
+    /// Opening of the counted cracks from the displacement jump across them (µm): the
+    /// skeleton-weighted mean and the largest local value (docs/model.md §7.6).
+    pub crack_width_mean_um: Option<f64>,
+    pub crack_width_max_um: Option<f64>,
+    /// Share of the counted cracks reaching the surface that run radially (none: no such crack).
+    pub radial_surface_share: Option<f64>,
+    /// Share of the interior mortar cracks' skeleton within 10° of a lattice axis (0.22 when
+    /// the directions are isotropic).
+    pub lattice_axis_share: Option<f64>,
     /// Equilibria solved in the step that led here, their iterations in total, and the worst
     /// relative residual among them (with `shrinkage`).
     pub equilibria: Option<usize>,
@@ -282,8 +301,6 @@ pub struct FractureStep {
 /// Failed particles closer than this many spacings belong to one crack (the lattice's direct
 /// and diagonal neighbours, docs/model.md §7).
 pub const CRACK_ADJACENCY_DX: f64 = 1.5;
-/// A crack counts from this length, in spacings (two segments of the spanning tree).
-pub const MIN_CRACK_DX: f64 = 2.0;
 
 /// The crack analysis of one step.
 struct CachedCracks {
@@ -311,6 +328,8 @@ pub struct Simulation {
     neighbours: NeighbourList,
     meso: MesoStructure,
     phases: Vec<Phase>,
+    /// Each particle's material: its phase's, blended for the ITZ layer it fills in part.
+    materials: Vec<PhaseMaterial>,
     /// Relative humidity of every particle, boundary ones included.
     humidity: Vec<f64>,
     diffusion: Option<Diffusion>,
@@ -353,7 +372,12 @@ impl Simulation {
             0.0
         };
         let particles = match config.shape {
-            Shape::Disk | Shape::Ring { .. } => ParticleSet::lattice_disk(config.radius_m, config.dx_m, ring),
+            Shape::Disk | Shape::Ring { .. } => ParticleSet::turned_lattice_disk(
+                config.radius_m,
+                config.dx_m,
+                ring,
+                LatticeFrame::turned(config.lattice_angle_rad),
+            ),
             Shape::Strip(s) => ParticleSet::lattice_strip(s.length_m, s.width_m, config.dx_m),
         };
         let (meso, itz_width) = match config.shape {
@@ -366,15 +390,15 @@ impl Simulation {
                 },
                 0.0,
             ),
-            _ => (meso::generate(&config.meso, config.radius_m)?, config.dx_m),
+            _ => (meso::generate(&config.meso, config.radius_m)?, config.itz_thickness_m),
         };
-        let phases = meso::assign_phases(&particles, &meso, itz_width);
+        let PhaseMap { phases, itz_share } = meso::assign_phases(&particles, &meso, itz_width);
+        let materials = config.materials.of_particles(&phases, &itz_share);
         let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
 
         let mut humidity = vec![config.h0; particles.len()];
         let diffusion = if diffuses {
-            let diffusivity: Vec<f64> =
-                phases.iter().map(|&p| config.dh_m2_per_s * config.materials.of(p).diffusivity_ratio).collect();
+            let diffusivity: Vec<f64> = materials.iter().map(|m| config.dh_m2_per_s * m.diffusivity_ratio).collect();
             let mut d =
                 Diffusion::new(&particles, &neighbours, &kernel, &diffusivity, config.h_boundary, config.diffusion)?;
             for &g in d.held() {
@@ -397,9 +421,10 @@ impl Simulation {
             _ => config.time.dt_initial_s,
         };
 
-        let mut mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
-            Mechanics::new(&particles, &neighbours, &kernel, &phases, &config.materials, config.alpha, config.mechanics)
-        });
+        let mut mechanics = config
+            .effects
+            .contains(Effect::Shrinkage)
+            .then(|| Mechanics::new(&particles, &neighbours, &kernel, &materials, config.alpha, config.mechanics));
         let grips = match config.shape {
             Shape::Strip(strip) => Some(strip_grips(&particles, &strip)),
             _ => None,
@@ -408,7 +433,7 @@ impl Simulation {
             m.set_fixed(held_components(&particles, grips));
         }
         let fracture = if config.effects.contains(Effect::Cracking) {
-            let state = fracture_state(&config, &particles, &phases, grips.as_deref())?;
+            let state = fracture_state(&config, &particles, &phases, &materials, grips.as_deref())?;
             if config.fracture.model == CrackModel::CrackBand {
                 if let Some(m) = mechanics.as_mut() {
                     m.set_pair_rule(PairRule::Visibility);
@@ -420,7 +445,7 @@ impl Simulation {
         };
         let strength_pa = match &fracture {
             Some(f) => f.law_of.iter().map(|l| l.map(|l| f.laws[l as usize].strength_pa[0])).collect(),
-            None => phases[..particles.n_real].iter().map(|&p| config.materials.of(p).tensile_strength_pa).collect(),
+            None => materials[..particles.n_real].iter().map(|m| m.tensile_strength_pa).collect(),
         };
         let adjacency = config.effects.contains(Effect::Cracking).then(|| {
             NeighbourList::build(
@@ -437,6 +462,7 @@ impl Simulation {
             neighbours,
             meso,
             phases,
+            materials,
             humidity,
             diffusion,
             mechanics,
@@ -516,7 +542,7 @@ impl Simulation {
     /// options (studies and tests that solve the mechanics for a prescribed humidity).
     pub fn build_mechanics(&self, options: MechanicsOptions) -> Mechanics {
         let (p, c) = (&self.particles, &self.config);
-        Mechanics::new(p, &self.neighbours, &self.kernel, &self.phases, &c.materials, c.alpha, options)
+        Mechanics::new(p, &self.neighbours, &self.kernel, &self.materials, c.alpha, options)
     }
 
     /// The mechanics, when the scene has `shrinkage`.
@@ -555,7 +581,7 @@ impl Simulation {
                 adjacency,
                 self.phases(),
                 &failed,
-                MIN_CRACK_DX * self.config.dx_m,
+                self.config.min_crack_length_m,
                 self.config.dominant_crack_length_m,
             );
             self.timings.cracks += t0.elapsed();
@@ -563,6 +589,19 @@ impl Simulation {
             self.crack_cache = Some(CachedCracks { step: self.step, analysis });
         }
         self.crack_cache.as_ref().map(|c| &c.analysis)
+    }
+
+    /// The shape of the current state's counted cracks (docs/model.md §7.6): direction against
+    /// the lattice, opening, radial surface cracks. Computed on demand (not every step).
+    pub fn crack_shape(&mut self) -> Option<CrackShape> {
+        self.cracks()?;
+        self.crack_shape_cached()
+    }
+
+    /// [`Self::crack_shape`] when [`Self::cracks`] has run for this step.
+    pub fn crack_shape_cached(&self) -> Option<CrackShape> {
+        let (m, analysis) = (self.mechanics.as_ref()?, self.cracks_cached()?);
+        Some(crack_measures::measure(&self.particles, &self.phases, analysis, m.displacement(), m.shrinkage_strain()))
     }
 
     /// The crack analysis of the current step if [`Self::cracks`] has computed it.
@@ -590,6 +629,15 @@ impl Simulation {
             .and(self.mechanics.as_ref())
             .map(|m| m.stiffness().iter().filter(|&&s| s < 1.0).count() as f64 / n_real);
         let dissipated_energy_j_per_m = self.dissipated_energy_j_per_m();
+        let cracked_fraction = self.fracture.as_ref().and(self.mechanics.as_ref()).map(|m| {
+            let cracked = match self.config.fracture.model {
+                CrackModel::Strength => m.intact().iter().filter(|&&ok| !ok).count(),
+                CrackModel::CrackBand => m.stiffness().iter().filter(|&&s| s == 0.0).count(),
+            };
+            cracked as f64 / n_real
+        });
+        let shape = self.crack_shape();
+        let um = |m: f64| m * 1e6;
         let h = self.humidity();
         let (lo, hi) = h.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         let sum: f64 = h.iter().sum();
@@ -608,6 +656,17 @@ impl Simulation {
             max_principal_stress_mpa,
             damaged_fraction,
             dissipated_energy_j_per_m,
+            cracked_fraction,
+            crack_width_mean_um: shape.as_ref().map(|s| um(s.width_mean_m)),
+            crack_width_max_um: shape.as_ref().map(|s| um(s.width_max_m)),
+            radial_surface_share: shape
+                .as_ref()
+                .filter(|s| s.surface_cracks > 0)
+                .map(|s| s.radial_surface_cracks as f64 / s.surface_cracks as f64),
+            lattice_axis_share: shape
+                .as_ref()
+                .filter(|s| s.orientation_m.iter().sum::<f64>() > 0.0)
+                .map(|s| s.on_lattice_axes),
             equilibria: self.mechanics.as_ref().map(|_| self.last_equilibria.len()),
             mechanics_iterations: self
                 .mechanics
@@ -780,7 +839,7 @@ impl Simulation {
                 for &i in &released {
                     let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles soften") as usize];
                     let k = fracture.tooth[i] as usize;
-                    let youngs = self.config.materials.of(self.phases[i]).youngs_modulus_pa;
+                    let youngs = self.materials[i].youngs_modulus_pa;
                     fracture.dissipated_j_per_m += law.remaining_energy_density(k, youngs) * volume;
                     fracture.tooth[i] = law.teeth() as u16;
                     self.strength_pa[i] = None;
@@ -790,7 +849,7 @@ impl Simulation {
                 for &i in &failing {
                     let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles fail") as usize];
                     let k = fracture.tooth[i] as usize;
-                    let youngs = self.config.materials.of(self.phases[i]).youngs_modulus_pa;
+                    let youngs = self.materials[i].youngs_modulus_pa;
                     let sigma1 = mechanics::max_principal(m.stress()[i]);
                     fracture.dissipated_j_per_m += law.drop_energy_density(k, sigma1, youngs) * volume;
                     fracture.tooth[i] += 1;
@@ -844,20 +903,22 @@ fn held_components(particles: &ParticleSet, grips: &[bool]) -> Vec<[bool; 2]> {
     fixed
 }
 
-/// The saw-tooth laws of a scene's breakable particles: one per phase, and per strength factor
-/// of a strip's weaker zone (docs/model.md §7). Particles in `grips` never fail.
+/// The saw-tooth laws of a scene's breakable particles: one per phase and stiffness (an ITZ
+/// layer filled in part has its own), and per strength factor of a strip's weaker zone
+/// (docs/model.md §7). Particles in `grips` never fail.
 fn fracture_state(
     config: &SimulationConfig,
     particles: &ParticleSet,
     phases: &[Phase],
+    materials: &[PhaseMaterial],
     grips: Option<&[bool]>,
 ) -> Result<FractureState, SetupError> {
     let n = particles.n_real;
-    let mut keys: Vec<(Phase, u64)> = Vec::new();
+    let mut keys: Vec<(Phase, u64, u64)> = Vec::new();
     let mut laws = Vec::new();
     let mut law_of = Vec::with_capacity(n);
     for i in 0..n {
-        let m = config.materials.of(phases[i]);
+        let m = &materials[i];
         let gripped = grips.is_some_and(|g| g[i]);
         let (Some(ft), false) = (m.tensile_strength_pa, gripped) else {
             law_of.push(None);
@@ -867,7 +928,7 @@ fn fracture_state(
             Shape::Strip(s) => s.strength_factor(particles.x[i]),
             Shape::Disk | Shape::Ring { .. } => 1.0,
         };
-        let key = (phases[i], factor.to_bits());
+        let key = (phases[i], factor.to_bits(), m.youngs_modulus_pa.to_bits());
         let index = match keys.iter().position(|k| *k == key) {
             Some(k) => k,
             None => {

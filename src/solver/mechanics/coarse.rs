@@ -38,6 +38,13 @@ pub(super) struct Coarse {
 /// longer fits in cache and per solve it came out no faster.
 const MODES: usize = 3;
 
+/// The coarse factor's shift on its diagonal, relative to the mean diagonal entry. The
+/// preconditioner returns the residual's global rigid part 1/shift times larger; on the
+/// aligned lattice mirror symmetry cancels that part exactly, on a turned one it is rounding,
+/// and at 10⁻⁹ it grew enough to stop CG at a 10⁻⁸ tolerance. At 10⁻⁶ D1 gives the same cracks
+/// with 10 more CG iterations out of 23,523 (docs/model.md §6).
+const RIGID_SHIFT: f64 = 1e-6;
+
 impl Coarse {
     /// Blocks of `side` × `side` lattice spacings, at least as wide as the reach of K (twice
     /// the kernel support: i couples to j through their common neighbours), so that K of one
@@ -172,10 +179,10 @@ impl Coarse {
                 }
             }
         }
-        // Shift by a trace-relative 1e-9 so the global rigid modes, which lie in the coarse
-        // space, do not make the factor singular.
+        // Shift by a trace-relative `RIGID_SHIFT` so the global rigid modes, which lie in the
+        // coarse space, do not make the factor singular.
         let trace: f64 = (0..size).map(|r| a[band_at(bw, r, r)]).sum();
-        let shift = 1e-9 * trace / size as f64;
+        let shift = RIGID_SHIFT * trace / size as f64;
         for r in 0..size {
             a[band_at(bw, r, r)] += shift;
         }

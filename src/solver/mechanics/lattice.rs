@@ -85,7 +85,8 @@ impl LatticeStencil {
         // Integer lattice coordinates of every particle.
         let mut coords = Vec::with_capacity(n);
         for p in &topo.pos {
-            let (fx, fy) = (p[0] / dx, p[1] / dx);
+            let l = topo.frame.to_lattice(*p);
+            let (fx, fy) = (l[0] / dx, l[1] / dx);
             let (ix, iy) = (fx.round(), fy.round());
             if (fx - ix).abs() > 1e-6 || (fy - iy).abs() > 1e-6 {
                 return None;

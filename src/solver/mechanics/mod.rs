@@ -40,10 +40,9 @@ mod visibility;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::geometry::ParticleSet;
+use super::geometry::{LatticeFrame, ParticleSet};
 use super::kernel::Kernel;
-use super::materials::Materials as PhaseMaterials;
-use super::meso::Phase;
+use super::materials::PhaseMaterial;
 use super::neighbours::NeighbourList;
 use total_lagrangian::{PairActivity, TotalLagrangian};
 use visibility::Visibility;
@@ -145,6 +144,8 @@ struct Topology {
     n: usize,
     volume: f64,
     dx: f64,
+    /// The lattice's orientation, for the code that works on lattice cells.
+    frame: LatticeFrame,
     offsets: Vec<usize>,
     nbrs: Vec<u32>,
     /// V_j ∇_i W_ij, uncorrected.
@@ -289,8 +290,7 @@ impl Mechanics {
         particles: &ParticleSet,
         neighbours: &NeighbourList,
         kernel: &Kernel,
-        phases: &[Phase],
-        materials: &PhaseMaterials,
+        materials: &[PhaseMaterial],
         alpha: f64,
         options: MechanicsOptions,
     ) -> Self {
@@ -319,17 +319,14 @@ impl Mechanics {
                 })
             })
             .collect();
-        let elastic: Vec<Elastic> = phases[..n]
-            .iter()
-            .map(|&p| {
-                let m = materials.of(p);
-                Elastic::new(m.youngs_modulus_pa, m.poisson_ratio)
-            })
-            .collect();
+        let materials = &materials[..n];
+        let elastic: Vec<Elastic> =
+            materials.iter().map(|m| Elastic::new(m.youngs_modulus_pa, m.poisson_ratio)).collect();
         let mut topo = Topology {
             n,
             volume,
             dx: particles.dx,
+            frame: particles.frame,
             offsets,
             nbrs,
             grad_raw: pairs.iter().map(|d| d.grad).collect(),
@@ -337,7 +334,7 @@ impl Mechanics {
             w: pairs.iter().map(|d| d.w).collect(),
             pos: (0..n).map(|i| [particles.x[i], particles.y[i]]).collect(),
             elastic: elastic.clone(),
-            youngs: phases[..n].iter().map(|&p| materials.of(p).youngs_modulus_pa).collect(),
+            youngs: materials.iter().map(|m| m.youngs_modulus_pa).collect(),
         };
         let stencil = lattice::LatticeStencil::detect(&topo);
         if let Some(st) = &stencil {
@@ -347,7 +344,7 @@ impl Mechanics {
         let base_youngs = topo.youngs.clone();
         let model = Model {
             mat: Materials { elastic: elastic.clone(), shrinkage_stress: vec![0.0; n] },
-            density: phases[..n].iter().map(|&p| materials.of(p).density_kg_m3).collect(),
+            density: materials.iter().map(|m| m.density_kg_m3).collect(),
             intact: vec![true; n],
             stiffness: vec![1.0; n],
             visibility: None,
@@ -364,7 +361,7 @@ impl Mechanics {
             options,
             model,
             solver,
-            alpha: phases[..n].iter().map(|&p| alpha * materials.of(p).shrinkage_ratio).collect(),
+            alpha: materials.iter().map(|m| alpha * m.shrinkage_ratio).collect(),
             u: vec![[0.0; 2]; n],
             solved_strain: vec![0.0; n],
             base_elastic: elastic,
@@ -472,6 +469,11 @@ impl Mechanics {
         largest
     }
 
+    /// The free shrinkage α(h0 − h) of each particle as last set (a contraction when positive).
+    pub fn shrinkage_strain(&self) -> &[f64] {
+        &self.shrinkage_strain
+    }
+
     /// Whether the shrinkage moved enough since the last solve to need a new one.
     pub fn needs_solve(&self, largest_strain_change: f64) -> bool {
         largest_strain_change > self.options.strain_tolerance
@@ -542,6 +544,8 @@ pub fn max_principal(s: [f64; 3]) -> f64 {
 mod tests {
     use super::*;
     use crate::solver::kernel::KernelKind;
+    use crate::solver::materials::Materials;
+    use crate::solver::meso::Phase;
 
     fn options() -> MechanicsOptions {
         MechanicsOptions {
@@ -560,6 +564,12 @@ mod tests {
     }
 
     /// A small three-phase disk at spacing `dx` and smoothing length `h_over_dx`·dx.
+    /// The paper's material of each phase.
+    fn of_phases(phases: &[Phase]) -> Vec<PhaseMaterial> {
+        let m = Materials::paper();
+        phases.iter().map(|&p| *m.of(p)).collect()
+    }
+
     fn disk(dx: f64, h_over_dx: f64) -> Mechanics {
         let particles = ParticleSet::lattice_disk(0.01, dx, 0.0);
         let kernel = Kernel::new(KernelKind::WendlandC2, h_over_dx * dx);
@@ -572,7 +582,7 @@ mod tests {
                 _ => Phase::Mortar,
             })
             .collect();
-        Mechanics::new(&particles, &neighbours, &kernel, &phases, &PhaseMaterials::paper(), 2e-4, options())
+        Mechanics::new(&particles, &neighbours, &kernel, &of_phases(&phases), 2e-4, options())
     }
 
     /// The largest difference between the forces of the lattice and the per-pair operator for
@@ -684,8 +694,7 @@ mod tests {
         let mut carried = Vec::new();
         for (rule, cut) in [(PairRule::Visibility, false), (PairRule::Visibility, true), (PairRule::Ends, true)] {
             let phases = vec![Phase::Mortar; n];
-            let mut m =
-                Mechanics::new(&particles, &neighbours, &kernel, &phases, &PhaseMaterials::paper(), 2e-4, options());
+            let mut m = Mechanics::new(&particles, &neighbours, &kernel, &of_phases(&phases), 2e-4, options());
             m.set_pair_rule(rule);
             let mut fixed: Vec<[bool; 2]> = (0..n).map(|i| [particles.x[i].abs() >= end - 1e-12, false]).collect();
             fixed[(0..n).find(|&i| particles.x[i] <= -end + 1e-12).unwrap()][1] = true;
@@ -723,7 +732,7 @@ mod tests {
         let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * 0.5e-3);
         let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
         let phases = vec![Phase::Mortar; particles.n_real];
-        let m = Mechanics::new(&particles, &neighbours, &kernel, &phases, &PhaseMaterials::paper(), 2e-4, options());
+        let m = Mechanics::new(&particles, &neighbours, &kernel, &of_phases(&phases), 2e-4, options());
         assert!(!m.lattice_operator());
     }
 

@@ -32,13 +32,14 @@ impl Visibility {
             let xi = topo.pos[i];
             for p in topo.offsets[i]..topo.offsets[i + 1] {
                 let j = topo.nbrs[p] as usize;
-                let b = topo.sep[p];
+                // The cells are the lattice's squares: test in its axes.
+                let b = topo.frame.to_lattice(topo.sep[p]);
                 for &k in topo.neighbours(i) {
                     let k = k as usize;
                     if k == j {
                         continue;
                     }
-                    let c = [topo.pos[k][0] - xi[0], topo.pos[k][1] - xi[1]];
+                    let c = topo.frame.to_lattice([topo.pos[k][0] - xi[0], topo.pos[k][1] - xi[1]]);
                     if segment_meets_square(b, c, half) {
                         crossed.push(k as u32);
                     }
