@@ -104,3 +104,30 @@ fn alternative_numerics_are_reported() {
         }
     }
 }
+
+/// docs/model.md §1: particles moved off the lattice at random (`geometry.jitter`) lose the
+/// symmetry that the kernel correction and the operator's accuracy rest on: at a quarter of dx
+/// the L2 error is 1.09 / 1.34 / 3.89 % at dx = 1 mm and 0.76 / 1.25 / 3.96 % at 0.5 mm, against
+/// 0.24 / 0.14 / 0.16 % on the lattice at 1 mm — the plain SPH Laplacian's zeroth-order error on
+/// irregular particles, which does not fall with dx. Bounds: twice the 1 mm figures; and the
+/// jittered error stays above four times the lattice's (`cargo test --release --test
+/// diffusion_exact jitter -- --nocapture`).
+#[test]
+fn a_jittered_arrangement_costs_accuracy() {
+    let mut all = Vec::new();
+    for (dx, set) in [("1", "geometry.jitter=0"), ("1", "geometry.jitter=0.25"), ("0.5", "geometry.jitter=0.25")] {
+        let e = errors(&[&format!("geometry.dx_mm={dx}"), set]);
+        for (tau, (l2, mean)) in TAUS.iter().zip(&e) {
+            println!(
+                "dx = {dx} mm, {set}, Dt/R² = {tau}: relative L2 error {:.4} %, mean humidity error {:+.4} %",
+                l2 * 100.0,
+                mean * 100.0
+            );
+        }
+        all.push(e);
+    }
+    assert_below("jitter 0.25, dx = 1 mm", &all[1], [0.022, 0.027, 0.078]);
+    for k in 0..TAUS.len() {
+        assert!(all[1][k].0 > 4.0 * all[0][k].0 && all[2][k].0 > 2.0 * all[0][k].0, "τ = {}", TAUS[k]);
+    }
+}

@@ -225,4 +225,9 @@ fn itz_thickness_and_lattice_angle_errors_name_the_key_and_the_range() {
         strip.to_string().contains("geometry.lattice_angle_deg") && strip.to_string().contains("\"strip\": 0"),
         "{strip}"
     );
+    let strip = Preset::load(&common::presets_dir().join("strip.toml"), &[parse_set("geometry.jitter=0.2").unwrap()])
+        .unwrap_err();
+    assert!(strip.to_string().contains("geometry.jitter") && strip.to_string().contains("\"strip\": 0"), "{strip}");
+    let err = load_with(&["geometry.jitter=0.5"]).unwrap_err();
+    assert!(err.to_string().contains("geometry.jitter") && err.to_string().contains("value < 0.5"), "{err}");
 }

@@ -72,6 +72,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("geometry.diameter_mm", real(1.0, 10_000.0, false, false), "disk diameter (mm)"),
     key("geometry.dx_mm", real(0.01, 50.0, false, false), "particle spacing (mm)"),
     key("geometry.h_over_dx", real(1.0, 3.0, false, false), "smoothing length over spacing"),
+    key("geometry.jitter", real(0.0, 0.5, false, true), "each particle moved off its lattice point by up to this fraction of dx along each axis, at random (0: the lattice; docs/model.md §1)"),
     key("geometry.lattice_angle_deg", real(0.0, 90.0, false, true), "angle of the particle lattice's axes against the scene's x and y (degrees; the disk and the aggregates stay; docs/model.md §1)"),
     key("strip.length_mm", real(0.0, 10_000.0, true, false), "strip length (mm)"),
     key("strip.width_mm", real(0.0, 10_000.0, true, false), "strip width (mm), a whole number of spacings"),

@@ -285,6 +285,7 @@ impl Preset {
             radius_m,
             dx_m: M_PER_MM * s.geometry.dx_mm,
             lattice_angle_rad: s.geometry.lattice_angle_deg.to_radians(),
+            jitter_fraction: s.geometry.jitter,
             h_over_dx: s.geometry.h_over_dx,
             kernel: n.kernel,
             meso: MesoConfig {

@@ -88,13 +88,21 @@ pub struct Geometry {
     pub dx_mm: f64,
     pub h_over_dx: f64,
     pub lattice_angle_deg: f64,
+    pub jitter: f64,
 }
 
 impl Default for Geometry {
     fn default() -> Self {
         // The seed's 100 mm disk at 0.5 mm spacing (31,417 particles); h = 1.3 dx assumed.
         // The lattice along x and y, as the seed's.
-        Geometry { shape: ShapeKind::Disk, diameter_mm: 100.0, dx_mm: 0.5, h_over_dx: 1.3, lattice_angle_deg: 0.0 }
+        Geometry {
+            shape: ShapeKind::Disk,
+            diameter_mm: 100.0,
+            dx_mm: 0.5,
+            h_over_dx: 1.3,
+            lattice_angle_deg: 0.0,
+            jitter: 0.0,
+        }
     }
 }
 

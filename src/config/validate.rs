@@ -213,7 +213,9 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
 /// humidity, solved by CG with its grips, whose width is a whole number of spacings.
 fn check_strip(scene: &Scene) -> Result<(), PresetError> {
     let (st, dx) = (&scene.strip, scene.geometry.dx_mm);
-    for (key, value) in [("geometry.lattice_angle_deg", scene.geometry.lattice_angle_deg)] {
+    for (key, value) in
+        [("geometry.lattice_angle_deg", scene.geometry.lattice_angle_deg), ("geometry.jitter", scene.geometry.jitter)]
+    {
         if value != 0.0 {
             return invalid(
                 key,

@@ -10,9 +10,16 @@ use super::geometry::ParticleSet;
 use super::meso::Phase;
 
 /// Radius of the skeleton neighbourhood whose principal axis gives the crack's local direction
-/// (m): a few spacings at the coarsest resolution the README uses (1 mm), so that the lattice's
-/// 45° steps average out, and short against the cracks between aggregates.
-pub const DIRECTION_RADIUS_M: f64 = 2e-3;
+/// (m). A digitised line resolves its direction to about dx over its length, so a short piece
+/// of skeleton reads as a lattice axis or diagonal whatever its true direction; measured on
+/// straight cracks at 36 directions (`evenly_spread_directions_read_as_even`), 4 mm with the
+/// condition below reads an even spread as even at dx = 1, 0.5 and 0.25 mm, where 2 mm read
+/// 29–43 % of it on the axes at dx = 1 mm.
+pub const DIRECTION_RADIUS_M: f64 = 4e-3;
+/// A direction is read only where the crack runs through its neighbourhood: at least this
+/// share of the neighbourhood's diameter of skeleton inside it (not near a crack's end, not on
+/// a crack shorter than 7 mm, whose digitised direction is not resolved).
+pub const DIRECTION_SPAN: f64 = 0.9;
 /// Skeleton closer than this to the surface is left out of the orientation histogram (m): the
 /// peripheral cracks follow the circle, whose directions are spread evenly by construction.
 pub const SURFACE_BAND_M: f64 = 2e-3;
@@ -134,7 +141,9 @@ pub fn measure(
             let around: Vec<[f64; 2]> = near[s].iter().map(|&q| points[q]).collect();
             let Some((direction, _)) = principal_axis(&around) else { continue };
             let r = particles.radius_of(i as usize);
-            if phases[i as usize] == Phase::Mortar && r < particles.radius - SURFACE_BAND_M {
+            let span: f64 = near[s].iter().map(|&q| crack.skeleton[q].1).sum();
+            let resolved = span >= DIRECTION_SPAN * 2.0 * DIRECTION_RADIUS_M;
+            if resolved && phases[i as usize] == Phase::Mortar && r < particles.radius - SURFACE_BAND_M {
                 let against = (direction.to_degrees() - lattice_deg).rem_euclid(180.0);
                 shape.orientation_m[((against / BIN_DEG) as usize).min(bins - 1)] += length;
             }
@@ -210,11 +219,7 @@ mod tests {
     use crate::solver::neighbours::NeighbourList;
 
     const DX: f64 = 0.5e-3;
-    const R: f64 = 20e-3;
 
-    /// A straight crack one particle wide at `deg` through (x0, y0), `half` long each side, in a
-    /// mortar disk whose lattice is turned by `lattice_deg`; the two sides pulled apart by
-    /// `opening` across it on top of a uniform free contraction `shrinkage`.
     fn straight_crack(
         lattice_deg: f64,
         deg: f64,
@@ -223,15 +228,31 @@ mod tests {
         opening: f64,
         shrinkage: f64,
     ) -> CrackShape {
-        let p = ParticleSet::turned_lattice_disk(R, DX, 0.0, LatticeFrame::turned(lattice_deg.to_radians()));
-        let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * DX);
+        straight_crack_at(DX, lattice_deg, deg, from, half, opening, shrinkage)
+    }
+    const R: f64 = 20e-3;
+
+    /// A straight crack one particle wide at `deg` through (x0, y0), `half` long each side, in a
+    /// mortar disk whose lattice is turned by `lattice_deg`; the two sides pulled apart by
+    /// `opening` across it on top of a uniform free contraction `shrinkage`.
+    fn straight_crack_at(
+        dx: f64,
+        lattice_deg: f64,
+        deg: f64,
+        from: [f64; 2],
+        half: f64,
+        opening: f64,
+        shrinkage: f64,
+    ) -> CrackShape {
+        let p = ParticleSet::turned_lattice_disk(R, dx, 0.0, LatticeFrame::turned(lattice_deg.to_radians()));
+        let adjacency = NeighbourList::build(&p.x, &p.y, 1.5 * dx);
         let phases = vec![Phase::Mortar; p.n_real];
         let (t, n) =
             ([deg.to_radians().cos(), deg.to_radians().sin()], [-deg.to_radians().sin(), deg.to_radians().cos()]);
         // The digital line one cell thick: within half a cell of the line along its steeper
         // lattice direction.
         let a = (deg - lattice_deg).to_radians();
-        let thickness = 0.5 * DX * a.cos().abs().max(a.sin().abs());
+        let thickness = 0.5 * dx * a.cos().abs().max(a.sin().abs());
         let along = |i: usize| (p.x[i] - from[0]) * t[0] + (p.y[i] - from[1]) * t[1];
         let across = |i: usize| (p.x[i] - from[0]) * n[0] + (p.y[i] - from[1]) * n[1];
         let failed: Vec<bool> =
@@ -277,6 +298,39 @@ mod tests {
             assert!((shape.width_mean_m / 20e-6 - 1.0).abs() < 0.01, "{}", shape.width_mean_m);
             assert!((shape.width_max_m / 20e-6 - 1.0).abs() < 0.01, "{}", shape.width_max_m);
             assert_eq!(shape.surface_cracks, 0);
+        }
+    }
+
+    /// The direction measure on cracks whose directions are spread evenly: straight cracks of
+    /// 6 to 24 mm at 36 angles over 180°, digitised on lattices of 1, 0.5 and 0.25 mm, put the
+    /// length read on the lattice's axes within 4 points of the share an even spread gives
+    /// (22.2 %); a 6 mm crack gives no direction (it cannot span the 8 mm neighbourhood).
+    #[test]
+    fn evenly_spread_directions_read_as_even() {
+        for (dx, half) in [(0.5e-3, 3e-3), (0.5e-3, 6e-3), (1e-3, 6e-3), (1e-3, 12e-3), (0.25e-3, 6e-3)] {
+            let short = half < 3.5e-3;
+            let dx_label = format!("dx {dx}, length {}", 2.0 * half);
+            let mut hist = vec![0.0; (180.0 / BIN_DEG) as usize];
+            for k in 0..36 {
+                let deg = 2.5 + 5.0 * k as f64;
+                let shape = straight_crack_at(dx, 0.0, deg, [0.0, 0.0], half, 0.0, 0.0);
+                for (h, w) in hist.iter_mut().zip(&shape.orientation_m) {
+                    *h += w;
+                }
+            }
+            let total: f64 = hist.iter().sum();
+            let on_axes = (hist[0] + hist[8] + hist[9] + hist[17]) / total.max(1e-30);
+            println!(
+                "{dx_label}: {:.1} mm read, on the axes {:.3}; {:?}",
+                total * 1e3,
+                on_axes,
+                hist.iter().map(|h| (h / total * 100.0).round()).collect::<Vec<_>>()
+            );
+            if short {
+                assert_eq!(total, 0.0, "{dx_label}: a short crack read");
+            } else {
+                assert!((on_axes - 2.0 / 9.0).abs() < 0.04, "{dx_label}: {on_axes}");
+            }
         }
     }
 

@@ -158,6 +158,32 @@ impl ParticleSet {
         i < self.n_real
     }
 
+    /// Moves every particle off its lattice point by an offset drawn uniformly from
+    /// [−f·dx, f·dx]² in the lattice's axes (docs/model.md §1), from a ChaCha8 stream of `seed`,
+    /// so that no direction of the lattice is preferred. A real particle stays inside the disk
+    /// and a boundary particle outside it: a draw that would cross the surface is drawn again
+    /// (a few times, then the particle stays on its lattice point). f < ½ keeps every particle
+    /// in its own lattice cell.
+    pub fn jitter(&mut self, fraction: f64, seed: u64) {
+        use rand_chacha::rand_core::SeedableRng;
+        const REDRAWS: usize = 8;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let reach = fraction * self.dx;
+        for i in 0..self.len() {
+            let real = self.is_real(i);
+            for _ in 0..REDRAWS {
+                let (a, b) = (super::meso::open_unit(&mut rng), super::meso::open_unit(&mut rng));
+                let [ox, oy] = self.frame.to_scene([(2.0 * a - 1.0) * reach, (2.0 * b - 1.0) * reach]);
+                let (x, y) = (self.x[i] + ox, self.y[i] + oy);
+                let r = (x * x + y * y).sqrt();
+                if (real && r <= self.radius) || (!real && r > self.radius) {
+                    (self.x[i], self.y[i]) = (x, y);
+                    break;
+                }
+            }
+        }
+    }
+
     /// Particle `i`'s position in lattice spacings along the lattice's axes (whole numbers
     /// on the disk's lattice, up to rounding).
     pub fn lattice_coords(&self, i: usize) -> [f64; 2] {
@@ -206,6 +232,28 @@ mod tests {
         // The point one spacing along the lattice's first axis lies at 30° in the scene.
         let k = (0..turned.len()).find(|&i| aligned.x[i] == 0.001 && aligned.y[i] == 0.0).unwrap();
         assert!((turned.y[k].atan2(turned.x[k]).to_degrees() - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn jitter_moves_each_particle_within_its_cell_and_keeps_the_sides() {
+        let lattice = ParticleSet::turned_lattice_disk(0.01, 0.001, 0.003, LatticeFrame::turned(0.3));
+        let mut a = lattice.clone();
+        a.jitter(0.3, 7);
+        let mut b = lattice.clone();
+        b.jitter(0.3, 7);
+        assert_eq!((&a.x, &a.y), (&b.x, &b.y), "the same seed gives the same offsets");
+        let mut largest = 0.0f64;
+        let mut moved = 0;
+        for i in 0..a.len() {
+            let [u, v] = a.lattice_coords(i);
+            let [u0, v0] = lattice.lattice_coords(i);
+            assert!((u - u0).abs() <= 0.3 + 1e-9 && (v - v0).abs() <= 0.3 + 1e-9);
+            assert_eq!((u.round(), v.round()), (u0.round(), v0.round()));
+            assert_eq!(a.is_real(i), a.radius_of(i) <= 0.01 + 1e-15);
+            largest = largest.max((u - u0).abs());
+            moved += (u != u0) as usize;
+        }
+        assert!(largest > 0.25 && moved > a.len() * 95 / 100, "largest {largest}, moved {moved}");
     }
 
     #[test]

@@ -80,7 +80,7 @@ pub enum MesoError {
 /// Uniform draw in the open interval (0, 1) from 53 random bits. Written out rather than taken
 /// from `rand` so that a seed gives the same structure whatever `rand` version is linked
 /// (docs/model.md §2: the same preset and seed give the same structure on every machine and version).
-fn open_unit(rng: &mut ChaCha8Rng) -> f64 {
+pub(crate) fn open_unit(rng: &mut ChaCha8Rng) -> f64 {
     ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
 }
 

@@ -153,6 +153,8 @@ pub struct SimulationConfig {
     pub dx_m: f64,
     /// Angle of the lattice's axes against the scene's (rad); the disk's lattice only.
     pub lattice_angle_rad: f64,
+    /// Random offset of each particle from its lattice point, as a fraction of dx (0: none).
+    pub jitter_fraction: f64,
     /// Smoothing length over spacing.
     pub h_over_dx: f64,
     pub kernel: KernelKind,
@@ -298,6 +300,10 @@ pub struct FractureStep {
     pub first_round_peak_pa: Option<f64>,
 }
 
+/// Mixed into the scene's seed for the particles' jitter (docs/model.md §1), so that the
+/// offsets do not repeat the aggregates' draws.
+const JITTER_STREAM: u64 = 0x6a09_e667_f3bc_c908;
+
 /// Failed particles closer than this many spacings belong to one crack (the lattice's direct
 /// and diagonal neighbours, docs/model.md §7).
 pub const CRACK_ADJACENCY_DX: f64 = 1.5;
@@ -371,7 +377,7 @@ impl Simulation {
         } else {
             0.0
         };
-        let particles = match config.shape {
+        let mut particles = match config.shape {
             Shape::Disk | Shape::Ring { .. } => ParticleSet::turned_lattice_disk(
                 config.radius_m,
                 config.dx_m,
@@ -380,6 +386,10 @@ impl Simulation {
             ),
             Shape::Strip(s) => ParticleSet::lattice_strip(s.length_m, s.width_m, config.dx_m),
         };
+        if config.jitter_fraction > 0.0 {
+            // Its own stream of the scene's seed, apart from the aggregates' draws.
+            particles.jitter(config.jitter_fraction, config.meso.seed ^ JITTER_STREAM);
+        }
         let (meso, itz_width) = match config.shape {
             // The ring's core is one inclusion at the centre, against the mortar directly.
             Shape::Ring { core_radius_m } => (
