@@ -219,23 +219,12 @@ mod tests {
     use crate::solver::neighbours::NeighbourList;
 
     const DX: f64 = 0.5e-3;
-
-    fn straight_crack(
-        lattice_deg: f64,
-        deg: f64,
-        from: [f64; 2],
-        half: f64,
-        opening: f64,
-        shrinkage: f64,
-    ) -> CrackShape {
-        straight_crack_at(DX, lattice_deg, deg, from, half, opening, shrinkage)
-    }
     const R: f64 = 20e-3;
 
     /// A straight crack one particle wide at `deg` through (x0, y0), `half` long each side, in a
-    /// mortar disk whose lattice is turned by `lattice_deg`; the two sides pulled apart by
+    /// mortar disk at spacing `dx` whose lattice is turned by `lattice_deg`; the two sides pulled apart by
     /// `opening` across it on top of a uniform free contraction `shrinkage`.
-    fn straight_crack_at(
+    fn straight_crack(
         dx: f64,
         lattice_deg: f64,
         deg: f64,
@@ -278,7 +267,7 @@ mod tests {
             (30.0, 120.0, true),
             (30.0, 0.0, false),
         ] {
-            let shape = straight_crack(lattice, crack, [0.0, 0.0], 8e-3, 20e-6, 2e-4);
+            let shape = straight_crack(DX, lattice, crack, [0.0, 0.0], 8e-3, 20e-6, 2e-4);
             let total: f64 = shape.orientation_m.iter().sum();
             let peak = shape.orientation_m.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
             println!(
@@ -313,7 +302,7 @@ mod tests {
             let mut hist = vec![0.0; (180.0 / BIN_DEG) as usize];
             for k in 0..36 {
                 let deg = 2.5 + 5.0 * k as f64;
-                let shape = straight_crack_at(dx, 0.0, deg, [0.0, 0.0], half, 0.0, 0.0);
+                let shape = straight_crack(dx, 0.0, deg, [0.0, 0.0], half, 0.0, 0.0);
                 for (h, w) in hist.iter_mut().zip(&shape.orientation_m) {
                     *h += w;
                 }
@@ -339,10 +328,11 @@ mod tests {
         let deg = 25.0f64;
         let dir = [deg.to_radians().cos(), deg.to_radians().sin()];
         let middle = 0.5 * (R + 10e-3);
-        let radial = straight_crack(0.0, deg, [middle * dir[0], middle * dir[1]], 0.5 * (R - 10e-3), 10e-6, 0.0);
+        let radial = straight_crack(DX, 0.0, deg, [middle * dir[0], middle * dir[1]], 0.5 * (R - 10e-3), 10e-6, 0.0);
         assert_eq!((radial.surface_cracks, radial.radial_surface_cracks), (1, 1));
         // Along the surface's tangent, a chord 8 mm long whose middle lies 0.3 mm inside.
-        let tangent = straight_crack(0.0, deg + 90.0, [(R - 0.3e-3) * dir[0], (R - 0.3e-3) * dir[1]], 4e-3, 10e-6, 0.0);
+        let tangent =
+            straight_crack(DX, 0.0, deg + 90.0, [(R - 0.3e-3) * dir[0], (R - 0.3e-3) * dir[1]], 4e-3, 10e-6, 0.0);
         assert_eq!((tangent.surface_cracks, tangent.radial_surface_cracks), (1, 0));
     }
 
