@@ -155,6 +155,7 @@ impl Observer for SummaryObserver {
                     "surface_cracks": shape.surface_cracks,
                     "radial_surface_cracks": shape.radial_surface_cracks,
                     "surface_to_aggregate_cracks": shape.surface_to_aggregate_cracks,
+                    "ring_through_cracks": shape.crossing_cracks,
                 }),
             );
         }

@@ -52,7 +52,13 @@ pub struct CrackShape {
     pub surface_cracks: usize,
     pub radial_surface_cracks: usize,
     pub surface_to_aggregate_cracks: usize,
+    /// Cracks that cross the circle r = `across_m` of [`measure`] (the restrained ring's
+    /// through-cracks, counted at mid-annulus), when asked for.
+    pub crossing_cracks: Option<usize>,
 }
+
+/// Half-width of the band around the circle in which the skeleton's crossings are counted (m).
+pub const CROSSING_BAND_M: f64 = 1e-3;
 
 /// A point set's principal direction (rad in [0, π)) and how elongated it is (the larger
 /// eigenvalue's share of the trace; 0.5 for a round cloud, 1 for a line). `None` with fewer
@@ -114,6 +120,7 @@ pub fn measure(
     analysis: &CrackAnalysis,
     displacement: &[[f64; 2]],
     shrinkage: &[f64],
+    across_m: Option<f64>,
 ) -> CrackShape {
     let n = particles.n_real;
     let pos = |i: u32| [particles.x[i as usize], particles.y[i as usize]];
@@ -208,7 +215,41 @@ pub fn measure(
     if width_length > 0.0 {
         shape.width_mean_m = width_sum / width_length;
     }
+    shape.crossing_cracks = across_m.map(|r_c| crossings(particles, analysis, r_c));
     shape
+}
+
+/// The separate runs of counted-crack skeleton through the band |r − r_c| ≤ `CROSSING_BAND_M`:
+/// skeleton particles there, joined when they are lattice neighbours (within 1.5 dx).
+fn crossings(particles: &ParticleSet, analysis: &CrackAnalysis, r_c: f64) -> usize {
+    let points: Vec<[f64; 2]> = analysis
+        .cracks
+        .iter()
+        .filter(|c| c.counted)
+        .flat_map(|c| c.skeleton.iter().map(|&(i, _)| i as usize))
+        .filter(|&i| (particles.radius_of(i) - r_c).abs() <= CROSSING_BAND_M)
+        .map(|i| [particles.x[i], particles.y[i]])
+        .collect();
+    let near = neighbourhoods(&points, 1.5 * particles.dx);
+    let mut run_of = vec![usize::MAX; points.len()];
+    let mut runs = 0;
+    for start in 0..points.len() {
+        if run_of[start] != usize::MAX {
+            continue;
+        }
+        let mut stack = vec![start];
+        run_of[start] = runs;
+        while let Some(k) = stack.pop() {
+            for &q in &near[k] {
+                if run_of[q] == usize::MAX {
+                    run_of[q] = runs;
+                    stack.push(q);
+                }
+            }
+        }
+        runs += 1;
+    }
+    runs
 }
 
 #[cfg(test)]
@@ -253,7 +294,7 @@ mod tests {
                 [side * n[0] - shrinkage * p.x[i], side * n[1] - shrinkage * p.y[i]]
             })
             .collect();
-        measure(&p, &phases, &analysis, &displacement, &vec![shrinkage; p.n_real])
+        measure(&p, &phases, &analysis, &displacement, &vec![shrinkage; p.n_real], Some(10e-3))
     }
 
     #[test]
@@ -330,6 +371,8 @@ mod tests {
         let middle = 0.5 * (R + 10e-3);
         let radial = straight_crack(DX, 0.0, deg, [middle * dir[0], middle * dir[1]], 0.5 * (R - 10e-3), 10e-6, 0.0);
         assert_eq!((radial.surface_cracks, radial.radial_surface_cracks), (1, 1));
+        // It meets the circle r = 10 mm (where the helper counts crossings) once, at its inner end.
+        assert_eq!(radial.crossing_cracks, Some(1));
         // Along the surface's tangent, a chord 8 mm long whose middle lies 0.3 mm inside.
         let tangent =
             straight_crack(DX, 0.0, deg + 90.0, [(R - 0.3e-3) * dir[0], (R - 0.3e-3) * dir[1]], 4e-3, 10e-6, 0.0);

@@ -611,7 +611,19 @@ impl Simulation {
     /// [`Self::crack_shape`] when [`Self::cracks`] has run for this step.
     pub fn crack_shape_cached(&self) -> Option<CrackShape> {
         let (m, analysis) = (self.mechanics.as_ref()?, self.cracks_cached()?);
-        Some(crack_measures::measure(&self.particles, &self.phases, analysis, m.displacement(), m.shrinkage_strain()))
+        // The ring's through-cracks cross its mid-annulus.
+        let across = match self.config.shape {
+            Shape::Ring { core_radius_m } => Some(0.5 * (core_radius_m + self.config.radius_m)),
+            _ => None,
+        };
+        Some(crack_measures::measure(
+            &self.particles,
+            &self.phases,
+            analysis,
+            m.displacement(),
+            m.shrinkage_strain(),
+            across,
+        ))
     }
 
     /// The crack analysis of the current step if [`Self::cracks`] has computed it.
