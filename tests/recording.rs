@@ -218,7 +218,9 @@ store = rrx.RrdReader({path:?}).stream().collect()
 schema = store.schema()
 t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:damage"), col("/sim/particles:stress_xx"), col("/sim/particles:max_principal_stress")).to_arrow_table()
 rows = [r for r in zip(*[t.column(i).to_pylist() for i in range(4)]) if r[1] is not None]
-print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1]}}))
+c = store.reader(index="step", contents="/sim/cracks").select("step", col("/sim/cracks:LineStrips2D:strips")).to_arrow_table()
+strips = [r for r in zip(*[c.column(i).to_pylist() for i in range(2)]) if r[1] is not None][-1]
+print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": strips}}))
 "#,
         path = rrd.display().to_string()
     );
@@ -257,4 +259,25 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1]}}))
     let solver = sim.mechanics().unwrap().max_principal_stress();
     let worst = principal.iter().zip(&solver).map(|(a, b)| (a - b * 1e-6).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-4, "max principal stress differs by {worst} MPa");
+
+    // `/sim/cracks` is the cracks' skeleton (docs/model.md §14): links between lattice
+    // neighbours (a side, dx, or a corner, √2 dx), as long together as the skeleton of every
+    // crack the analysis found, read back by the Rerun reader.
+    let strips: Vec<Vec<[f64; 2]>> = serde_json::from_value(v["strips"][1].clone()).unwrap();
+    assert_eq!(v["strips"][0].as_i64().unwrap() as u64, sim.step_count());
+    let dx_mm = sim.particles().dx * 1e3;
+    let mut recorded = 0.0;
+    for strip in &strips {
+        assert_eq!(strip.len(), 2);
+        let length = ((strip[1][0] - strip[0][0]).powi(2) + (strip[1][1] - strip[0][1]).powi(2)).sqrt();
+        let side = (length - dx_mm).abs() < 1e-4 || (length - 2f64.sqrt() * dx_mm).abs() < 1e-4;
+        assert!(side, "a crack link {length} mm long at dx = {dx_mm} mm");
+        recorded += length;
+    }
+    let skeleton_mm: f64 = sim.cracks().unwrap().cracks.iter().map(|c| c.skeleton_m * 1e3).sum();
+    println!("{} crack links, {recorded:.3} mm; skeleton {skeleton_mm:.3} mm", strips.len());
+    assert!(
+        !strips.is_empty() && (recorded - skeleton_mm).abs() < 1e-3 * strips.len() as f64,
+        "{recorded} against {skeleton_mm}"
+    );
 }
