@@ -18,9 +18,14 @@ fn load_text(text: &str) -> Result<Preset, PresetError> {
     Preset::load(&write(dir.path(), "scene.toml", text), &[])
 }
 
-fn load_with(sets: &[&str]) -> Result<Preset, PresetError> {
+/// A shipped preset with `--set` overrides.
+fn load_preset_with(name: &str, sets: &[&str]) -> Result<Preset, PresetError> {
     let overrides: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
-    Preset::load(&common::presets_dir().join("D1.toml"), &overrides)
+    Preset::load(&common::presets_dir().join(format!("{name}.toml")), &overrides)
+}
+
+fn load_with(sets: &[&str]) -> Result<Preset, PresetError> {
+    load_preset_with("D1", sets)
 }
 
 #[test]
@@ -179,10 +184,7 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
     assert!(err.to_string().contains("\"strength\", \"crack_band\""), "{err}");
     let err = load_with(&["cracks.model=\"crack_band\"", "mechanics.solver=\"dynamic_relaxation\""]).unwrap_err();
     assert!(err.to_string().contains("cracks.model") && err.to_string().contains("total_lagrangian_cg"), "{err}");
-    let strip = |sets: &[&str]| {
-        let overrides: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
-        Preset::load(&common::presets_dir().join("strip.toml"), &overrides)
-    };
+    let strip = |sets: &[&str]| load_preset_with("strip", sets);
     let err = strip(&["strip.width_mm=10.3"]).unwrap_err();
     assert!(err.to_string().contains("strip.width_mm") && err.to_string().contains("whole number"), "{err}");
     let err = strip(&["strip.grip_mm=30"]).unwrap_err();
@@ -218,15 +220,12 @@ fn itz_thickness_and_lattice_angle_errors_name_the_key_and_the_range() {
     );
     let err = load_with(&["geometry.lattice_angle_deg=90"]).unwrap_err();
     assert!(err.to_string().contains("geometry.lattice_angle_deg") && err.to_string().contains("value < 90"), "{err}");
-    let strip =
-        Preset::load(&common::presets_dir().join("strip.toml"), &[parse_set("geometry.lattice_angle_deg=30").unwrap()])
-            .unwrap_err();
+    let strip = load_preset_with("strip", &["geometry.lattice_angle_deg=30"]).unwrap_err();
     assert!(
         strip.to_string().contains("geometry.lattice_angle_deg") && strip.to_string().contains("\"strip\": 0"),
         "{strip}"
     );
-    let strip = Preset::load(&common::presets_dir().join("strip.toml"), &[parse_set("geometry.jitter=0.2").unwrap()])
-        .unwrap_err();
+    let strip = load_preset_with("strip", &["geometry.jitter=0.2"]).unwrap_err();
     assert!(strip.to_string().contains("geometry.jitter") && strip.to_string().contains("\"strip\": 0"), "{strip}");
     let err = load_with(&["geometry.jitter=0.5"]).unwrap_err();
     assert!(err.to_string().contains("geometry.jitter") && err.to_string().contains("value < 0.5"), "{err}");

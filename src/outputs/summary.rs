@@ -143,7 +143,8 @@ impl Observer for SummaryObserver {
         let mut doc = self.head.clone();
         doc.insert("status".into(), json!(outcome.status.word()));
         doc.insert("steps".into(), serde_json::to_value(&self.steps)?);
-        // The final crack pattern's directions against the lattice (docs/model.md §7.6).
+        // The final crack pattern's shape: directions against the lattice, surface and
+        // through-cracks (docs/model.md §7.6).
         if let Some(shape) = sim.crack_shape_cached() {
             doc.insert(
                 "crack_shape".into(),

@@ -1,7 +1,7 @@
 //! Cracks from failed particles (docs/model.md §7): connected sets of failed particles (neighbours
-//! within 1.5·dx), each measured by the minimum spanning tree of its particle centres, whose
-//! edges are the crack segments the viewer draws, and by the length of its skeleton (the set
-//! thinned to curves one particle wide), which does not count a thick crack twice.
+//! within 1.5·dx), each measured by the minimum spanning tree of its particle centres and by
+//! its skeleton (the set thinned to curves one particle wide), which does not count a thick
+//! crack twice and whose links are the crack centre lines the viewer draws.
 
 use super::geometry::ParticleSet;
 use super::meso::Phase;

@@ -390,7 +390,7 @@ impl Simulation {
             // Its own stream of the scene's seed, apart from the aggregates' draws.
             particles.jitter(config.jitter_fraction, config.meso.seed ^ JITTER_STREAM);
         }
-        let (meso, itz_width) = match config.shape {
+        let (meso, itz_thickness) = match config.shape {
             // The ring's core is one inclusion at the centre, against the mortar directly.
             Shape::Ring { core_radius_m } => (
                 MesoStructure {
@@ -402,7 +402,7 @@ impl Simulation {
             ),
             _ => (meso::generate(&config.meso, config.radius_m)?, config.itz_thickness_m),
         };
-        let PhaseMap { phases, itz_share } = meso::assign_phases(&particles, &meso, itz_width);
+        let PhaseMap { phases, itz_share } = meso::assign_phases(&particles, &meso, itz_thickness);
         let materials = config.materials.of_particles(&phases, &itz_share);
         let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
 
@@ -602,10 +602,14 @@ impl Simulation {
     }
 
     /// The shape of the current state's counted cracks (docs/model.md §7.6): direction against
-    /// the lattice, opening, radial surface cracks. Computed on demand (not every step).
+    /// the lattice, opening, radial surface cracks. Computed when asked ([`Self::metrics`] asks
+    /// at every recorded step), its time counted with the crack analysis'.
     pub fn crack_shape(&mut self) -> Option<CrackShape> {
         self.cracks()?;
-        self.crack_shape_cached()
+        let t0 = Instant::now();
+        let shape = self.crack_shape_cached();
+        self.timings.cracks += t0.elapsed();
+        shape
     }
 
     /// [`Self::crack_shape`] when [`Self::cracks`] has run for this step.

@@ -563,13 +563,13 @@ mod tests {
         }
     }
 
-    /// A small three-phase disk at spacing `dx` and smoothing length `h_over_dx`·dx.
     /// The paper's material of each phase.
     fn of_phases(phases: &[Phase]) -> Vec<PhaseMaterial> {
         let m = Materials::paper();
         phases.iter().map(|&p| *m.of(p)).collect()
     }
 
+    /// A small three-phase disk at spacing `dx` and smoothing length `h_over_dx`·dx.
     fn disk(dx: f64, h_over_dx: f64) -> Mechanics {
         let particles = ParticleSet::lattice_disk(0.01, dx, 0.0);
         let kernel = Kernel::new(KernelKind::WendlandC2, h_over_dx * dx);
