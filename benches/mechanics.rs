@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use workbench::config::{parse_set, Preset};
-use workbench::solver::mechanics::MechanicsSolverKind;
+use workbench::solver::mechanics::{MechanicsSolverKind, PairRule};
 use workbench::solver::Simulation;
 
 const ITERATIONS: usize = 100;
@@ -27,13 +27,17 @@ fn iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("mechanics_iteration");
     group.measurement_time(Duration::from_secs(10)).sample_size(10);
     group.throughput(Throughput::Elements((n * ITERATIONS) as u64));
-    // The lattice stencil (default) and the per-pair arrays it replaced, in the same run.
-    for (name, solver, coarse, lattice) in [
-        ("total_lagrangian_cg_two_level", MechanicsSolverKind::TotalLagrangianCg, 32, true),
-        ("total_lagrangian_cg_two_level_pairs", MechanicsSolverKind::TotalLagrangianCg, 32, false),
-        ("total_lagrangian_cg_jacobi", MechanicsSolverKind::TotalLagrangianCg, 0, true),
-        ("total_lagrangian_cg_jacobi_pairs", MechanicsSolverKind::TotalLagrangianCg, 0, false),
-        ("dynamic_relaxation", MechanicsSolverKind::DynamicRelaxation, 0, true),
+    // The lattice stencil (default) and the per-pair arrays it replaced, in the same run; and
+    // both under the crack band's pair factors, with one particle in seven of the outer 5 mm
+    // half softened (the lattice form then reads a factor per pair, docs/model.md §6).
+    for (name, solver, coarse, lattice, damaged) in [
+        ("total_lagrangian_cg_two_level", MechanicsSolverKind::TotalLagrangianCg, 32, true, false),
+        ("total_lagrangian_cg_two_level_pairs", MechanicsSolverKind::TotalLagrangianCg, 32, false, false),
+        ("total_lagrangian_cg_two_level_damaged", MechanicsSolverKind::TotalLagrangianCg, 32, true, true),
+        ("total_lagrangian_cg_two_level_damaged_pairs", MechanicsSolverKind::TotalLagrangianCg, 32, false, true),
+        ("total_lagrangian_cg_jacobi", MechanicsSolverKind::TotalLagrangianCg, 0, true, false),
+        ("total_lagrangian_cg_jacobi_pairs", MechanicsSolverKind::TotalLagrangianCg, 0, false, false),
+        ("dynamic_relaxation", MechanicsSolverKind::DynamicRelaxation, 0, true, false),
     ] {
         let mut options = config.mechanics;
         options.solver = solver;
@@ -41,6 +45,12 @@ fn iteration(c: &mut Criterion) {
         options.tolerance = 1e-30;
         options.max_iterations = ITERATIONS;
         let mut m = sim.build_mechanics(options);
+        if damaged {
+            m.set_pair_rule(PairRule::Visibility);
+            let softened: Vec<(usize, f64)> =
+                (0..n).filter(|&i| i % 7 == 0 && sim.particles().radius_of(i) > 0.045).map(|i| (i, 0.5)).collect();
+            m.set_stiffness(&softened);
+        }
         m.set_lattice_operator(lattice);
         m.set_humidity(&humidity, config.h0);
         m.solve(); // builds the preconditioner outside the timing

@@ -95,9 +95,13 @@ enum Command {
         /// Resolutions (mm) of the crack part, e.g. --crack-dx 1,0.5,0.25.
         #[arg(long, value_name = "DX,...", value_delimiter = ',')]
         crack_dx: Option<Vec<f64>>,
-        /// Seeds per resolution in the crack part.
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
-        seeds: Option<u32>,
+        /// Seeds in the crack part: one count for every resolution, or one per resolution
+        /// (--crack-dx 1,0.5,0.25 --seeds 3,3,1).
+        #[arg(long, value_name = "N,...", value_delimiter = ',', value_parser = clap::value_parser!(u32).range(1..))]
+        seeds: Option<Vec<u32>>,
+        /// Fracture laws of the crack part (cracks.model), default strength,crack_band.
+        #[arg(long, value_name = "MODEL,...", value_delimiter = ',')]
+        crack_models: Option<Vec<String>>,
         #[command(flatten)]
         common: BatchArgs,
     },
@@ -243,7 +247,14 @@ fn main() -> ExitCode {
             }));
             Ok(RunStatus::Completed)
         }
-        Some(Command::Study { quick, out, crack_dx, seeds, common: BatchArgs { force, presets_dir: dir, quiet } }) => {
+        Some(Command::Study {
+            quick,
+            out,
+            crack_dx,
+            seeds,
+            crack_models,
+            common: BatchArgs { force, presets_dir: dir, quiet },
+        }) => {
             let options = study::StudyOptions {
                 quick,
                 presets_dir: presets_dir(dir),
@@ -251,6 +262,7 @@ fn main() -> ExitCode {
                 force,
                 crack_dx_mm: crack_dx,
                 seeds,
+                crack_models,
                 quiet,
             };
             study::run(&options).map(|_| RunStatus::Completed)

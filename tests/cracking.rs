@@ -13,7 +13,7 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
     assert_eq!(sim.particles().n_real, 31_417);
     let n = sim.particles().n_real;
     let mut was_failed = vec![false; n];
-    let mut previous_length = 0.0f64;
+    let mut previous_tree = 0.0f64;
     let mut previous_cracks: Vec<Vec<u32>> = Vec::new();
     let mut merges = 0;
     while sim.step().unwrap().is_some() {
@@ -26,14 +26,16 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
             was_failed[i] = failed;
         }
         let analysis = sim.cracks().unwrap().clone();
+        // The spanning tree of a growing set never shortens; the skeleton may, where a crack
+        // thickens or two run together into one.
         assert!(
-            analysis.total_length_m >= previous_length - 1e-12,
-            "total crack length fell at step {}: {} → {}",
+            analysis.total_spanning_tree_m >= previous_tree - 1e-12,
+            "total spanning tree fell at step {}: {} → {}",
             sim.step_count(),
-            previous_length,
-            analysis.total_length_m
+            previous_tree,
+            analysis.total_spanning_tree_m
         );
-        previous_length = analysis.total_length_m;
+        previous_tree = analysis.total_spanning_tree_m;
         // Cracks only grow or merge: each crack of the last step lies inside one crack now.
         let mut crack_of: HashMap<u32, usize> = HashMap::new();
         for (k, c) in analysis.cracks.iter().enumerate() {
@@ -56,15 +58,16 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
     let analysis = sim.cracks().unwrap().clone();
     let failed: Vec<usize> = (0..n).filter(|&i| was_failed[i]).collect();
     let near_surface = failed.iter().filter(|&&i| p.radius_of(i) > 0.8 * p.radius).count();
-    let dominant: Vec<_> = analysis.cracks.iter().filter(|c| c.length_m >= 10e-3).collect();
+    let dominant: Vec<_> = analysis.cracks.iter().filter(|c| c.dominant).collect();
     println!(
-        "D1: {} failed ({} mortar, {} ITZ), {} cracks ≥ 2dx, total {:.1} mm, longest {:.1} mm, {} dominant ({} touch an ITZ), \
-         {:.0} % of failures in the outer 10 mm (36 % of the area), {} merges",
+        "D1: {} failed ({} mortar, {} ITZ), {} cracks ≥ 1 mm, skeleton {:.1} mm (spanning tree {:.1} mm), longest {:.1} mm, \
+         {} dominant ({} touch an ITZ), {:.0} % of failures in the outer 10 mm (36 % of the area), {} merges",
         failed.len(),
         analysis.failed_by_phase[Phase::Mortar.index()],
         analysis.failed_by_phase[Phase::Itz.index()],
         analysis.count,
         analysis.total_length_m * 1e3,
+        analysis.total_spanning_tree_m * 1e3,
         analysis.longest_m * 1e3,
         dominant.len(),
         dominant.iter().filter(|c| c.touches_itz).count(),
@@ -98,11 +101,12 @@ impl Band {
 /// D1's crack metrics at dx = 1 mm stay within the spread the random structure gives them.
 /// The bands were measured once over seeds 1–6 (`workbench --preset D1 --set geometry.dx_mm=1
 /// --set seed=K --summary …`, the final step of each): failed fraction 0.1277 ± 0.0122, cracks
-/// 53.3 ± 6.8, length 991 ± 96 mm, dominant 10.5 ± 1.5. Re-measured when a crack came to count
-/// from 1 mm instead of 2 dx (the two-particle cracks at dx = 1 mm count now) and the ITZ became
-/// 0.5 mm thick (at dx = 1 mm half of the first layer); before, 0.1279 ± 0.0119, 38.0 ± 3.1
-/// cracks, 964 ± 98 mm, 10.67 ± 0.82. A change of the fracture model will move them
-/// (issue 13): re-measure the bands then, keep the mechanism.
+/// 51.7 ± 6.1, skeleton length 917 ± 84 mm, dominant 9.67 ± 1.03. Re-measured when cracks came
+/// to be counted, measured and called dominant by their skeleton instead of their spanning tree
+/// (before: cracks 53.3 ± 6.8, 991 ± 96 mm of spanning tree, dominant 10.5 ± 1.5), and before
+/// that when a crack came to count from 1 mm instead of 2 dx and the ITZ became 0.5 mm thick.
+/// A change of the fracture model will move them (issue 13): re-measure the bands then, keep
+/// the mechanism.
 #[test]
 fn d1_crack_metrics_at_1_mm_stay_in_their_seed_bands() {
     check_d1_bands_at_1_mm(&[]);
@@ -122,7 +126,7 @@ fn check_d1_bands_at_1_mm(sets: &[&str]) {
     let m = sim.metrics();
     println!("{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}", m.lattice_axis_share);
     Band { name: "failed fraction", mean: 0.127661, sd: 0.012215 }.check(m.failed_fraction.unwrap());
-    Band { name: "crack count", mean: 53.3333, sd: 6.77249 }.check(m.crack_count.unwrap() as f64);
-    Band { name: "crack length (mm)", mean: 990.857, sd: 95.6207 }.check(m.crack_length_mm.unwrap());
-    Band { name: "dominant cracks", mean: 10.5, sd: 1.51658 }.check(m.dominant_cracks.unwrap() as f64);
+    Band { name: "crack count", mean: 51.6667, sd: 6.08824 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 917.044, sd: 84.4346 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 9.66667, sd: 1.03280 }.check(m.dominant_cracks.unwrap() as f64);
 }

@@ -1,6 +1,7 @@
 //! Issue 5: a property test over random valid presets at coarse resolution. Whatever the
 //! aggregates, kernel, smoothing length, operator, boundary, integrator, diffusivity and
-//! shrinkage, a run keeps the invariants of the hard-case suite (`common::run_checked`).
+//! shrinkage, and under either fracture law, a run keeps the invariants of the hard-case suite
+//! (`common::run_checked`, damage never decreasing among them).
 
 mod common;
 
@@ -22,6 +23,7 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
         (-10.0f64..-8.0, -5.0f64..-3.0, 0.5f64..4.0),
         numerics,
         prop_oneof![3 => Just("total_lagrangian_cg"), 1 => Just("dynamic_relaxation")],
+        prop_oneof![Just("strength"), Just("crack_band")],
     )
         .prop_map(
             |(
@@ -30,7 +32,10 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
                 (log_dh, log_alpha, days),
                 (op, boundary, integrator),
                 solver,
+                model,
             )| {
+                // The crack band is defined for the total-Lagrangian operator only.
+                let model = if solver == "dynamic_relaxation" { "strength" } else { model };
                 // Explicit steps scale with dx²/Dh, and the seed's dynamic relaxation needs
                 // thousands of iterations per equilibrium: keep those runs short.
                 let days = if integrator == "explicit_euler" {
@@ -54,6 +59,7 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
                     format!("numerics.boundary=\"{boundary}\""),
                     format!("numerics.integrator=\"{integrator}\""),
                     format!("mechanics.solver=\"{solver}\""),
+                    format!("cracks.model=\"{model}\""),
                 ]
             },
         )

@@ -232,7 +232,7 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": s
         "/stats/failed_fraction",
         "/stats/crack_count",
         "/stats/crack_length_mm",
-        "/stats/crack_skeleton_mm",
+        "/stats/crack_spanning_tree_mm",
         "/stats/damaged_fraction",
         "/stats/cracked_fraction",
         "/stats/dissipated_energy_j_per_m",

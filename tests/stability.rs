@@ -76,6 +76,30 @@ fn wide_kernel() {
     holds(&hard("baseline", &[COARSE, "geometry.h_over_dx=2.0", "drying.t_end_days=7"]), 333, 1065, 2.50);
 }
 
+/// docs/model.md §7: the cracking hard cases under the crack band, with the same invariants and
+/// damage that never decreases; each softens particles, and the energy it dissipates stays
+/// below what cracking every damaged particle through would (G_f·dx per particle, mortar's
+/// G_f the largest).
+#[test]
+fn the_cracking_hard_cases_under_the_crack_band() {
+    for (preset, sets) in [
+        ("baseline", vec!["drying.alpha=1e-3"]),
+        ("C4", vec![]),
+        ("B4", vec!["aggregates.pa=0.4"]),
+        ("baseline", vec!["materials.itz.e_gpa=5", "materials.aggregate.e_gpa=72"]),
+        ("baseline", vec!["geometry.h_over_dx=2.0", "drying.t_end_days=7"]),
+    ] {
+        let sets: Vec<&str> = [COARSE, "cracks.model=\"crack_band\""].into_iter().chain(sets).collect();
+        let (sim, c) = common::run_checked(common::config(preset, &sets), &format!("{preset} {sets:?}"), false, 0.0);
+        assert!(c.damaged > 0, "{preset} {sets:?}: nothing softened");
+        let energy = sim.dissipated_energy_j_per_m().unwrap();
+        let m = &sim.config().materials;
+        let gf = m.mortar.fracture_energy_n_per_m.max(m.itz.fracture_energy_n_per_m);
+        let bound = c.damaged as f64 * gf * sim.config().dx_m;
+        assert!(energy > 0.0 && energy <= bound, "{preset} {sets:?}: {energy} J/m against at most {bound}");
+    }
+}
+
 /// Dh = 10⁻⁸ m²/s (25 times the baseline): the disk dries in days.
 #[test]
 fn fast_diffusion_explicit_at_0_9_of_the_bound() {

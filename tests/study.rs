@@ -6,7 +6,7 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use workbench::commands::study::{mark_pareto, Point, Problem, POINTS_HEADER};
+use workbench::commands::study::{mark_pareto, Point, Problem, CRACKS_HEADER, POINTS_HEADER};
 
 fn field<'a>(row: &'a BTreeMap<String, String>, key: &str) -> &'a str {
     row.get(key).unwrap_or_else(|| panic!("no column {key}"))
@@ -66,14 +66,68 @@ fn quick_study_shows_error_falling_and_cost_rising_with_resolution() {
     }
     let md = std::fs::read_to_string(dir.path().join("study.md")).unwrap();
     assert!(md.contains("★") && md.contains("Crack metrics"), "{md}");
-    let cracks = std::fs::read_to_string(dir.path().join("cracks.csv")).unwrap();
-    assert!(cracks.lines().count() > 4, "header and four runs: {cracks}");
+    check_crack_part(&std::fs::read_to_string(dir.path().join("cracks.csv")).unwrap(), &md);
     let png = std::fs::read(dir.path().join("study.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     // The outputs are not replaced without --force.
     let again = common::workbench().args(["study", "--quick", "--quiet", "--out"]).arg(dir.path()).output().unwrap();
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+}
+
+/// The crack part runs both fracture laws at two spacings with two seeds each, and its report
+/// gives the means of exactly those runs.
+fn check_crack_part(csv: &str, md: &str) {
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(header, CRACKS_HEADER);
+    let keys = split(header);
+    let rows: Vec<BTreeMap<String, String>> =
+        lines.map(|l| keys.iter().cloned().zip(split(l)).collect::<BTreeMap<_, _>>()).collect();
+    let n = |r: &BTreeMap<String, String>, k: &str| field(r, k).parse::<f64>().unwrap();
+    for model in ["strength", "crack_band"] {
+        let of: Vec<_> = rows.iter().filter(|r| field(r, "model") == model).collect();
+        assert_eq!(of.len(), 4, "{model}: {csv}");
+        for r in &of {
+            assert!(n(r, "cracked_fraction") <= n(r, "damaged_fraction"), "{r:?}");
+            assert!(n(r, "crack_length_mm") <= n(r, "crack_spanning_tree_mm") + 1e-9, "{r:?}");
+            assert!(
+                n(r, "dissipated_energy_j_per_m") >= 0.0 && n(r, "mechanics_iterations") >= n(r, "equilibria"),
+                "{r:?}"
+            );
+            if model == "strength" {
+                // The seed's law: damaged means failed means cracked through.
+                assert_eq!(field(r, "damaged_fraction"), field(r, "cracked_fraction"), "{r:?}");
+                assert_eq!(field(r, "failed_fraction"), field(r, "cracked_fraction"), "{r:?}");
+            }
+        }
+        // The report's mean of the skeleton length at the coarser spacing is the runs' mean.
+        let coarse: Vec<f64> = of.iter().filter(|r| n(r, "dx_mm") == 2.0).map(|r| n(r, "crack_length_mm")).collect();
+        let mean = coarse.iter().sum::<f64>() / coarse.len() as f64;
+        let section = md.split(&format!("`cracks.model = \"{model}\"`")).nth(1).unwrap_or_else(|| panic!("{md}"));
+        let row = section.lines().find(|l| l.starts_with("| crack length, skeleton (mm) |")).unwrap();
+        let reported: f64 = row.split('|').nth(2).unwrap().split('±').next().unwrap().trim().parse().unwrap();
+        println!("{model}: skeleton at dx 2 mm {coarse:?}, mean {mean:.3}, reported {reported}");
+        assert!((reported - mean).abs() <= 0.5e-3 * mean.max(1.0), "{row} against {mean}");
+    }
+}
+
+/// Part 2's plan is checked before part 1 runs: a law the preset does not know, and a list of
+/// seeds that matches no list of spacings, are refused at once, naming what to change.
+#[test]
+fn a_bad_crack_part_is_refused_before_the_study_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expect) in [
+        (vec!["--crack-models", "strength,griffith"], "cracks.model"),
+        (vec!["--crack-dx", "2,1.5", "--seeds", "1,2,3"], "--seeds"),
+    ] {
+        let out = common::workbench().args(["study", "--quick", "--out"]).arg(dir.path()).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(expect), "{args:?}: {err}");
+        // Part 1 reports each point as it goes ("[ 1] humidity …"): none ran.
+        assert!(!err.contains("[ 1]"), "{args:?} ran the study before refusing it: {err}");
+        assert!(!dir.path().join("study.csv").exists());
+    }
 }
 
 fn point(problem: Problem, wall_s: f64, error_pct: f64) -> Point {

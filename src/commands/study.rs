@@ -32,8 +32,11 @@ pub struct StudyOptions {
     pub force: bool,
     /// Resolutions (mm) of part 2; default 2, 1.5 (quick) or 1, 0.5 (full).
     pub crack_dx_mm: Option<Vec<f64>>,
-    /// Seeds of part 2; default 2 (quick) or 3 (full).
-    pub seeds: Option<u32>,
+    /// Seeds of part 2: one count for every resolution, or one per resolution (`3,3,1` for
+    /// dx = 1, 0.5, 0.25 mm); default 2 (quick) or 3 (full).
+    pub seeds: Option<Vec<u32>>,
+    /// Fracture laws of part 2 (`cracks.model` names); default both, the seed's first.
+    pub crack_models: Option<Vec<String>>,
     pub quiet: bool,
 }
 
@@ -247,34 +250,73 @@ pub fn mark_pareto(points: &mut [Point]) {
 /// Part 2: the crack metrics of one run.
 #[derive(Clone, Debug)]
 pub struct CrackRun {
+    /// The fracture law (`cracks.model`), as the preset names it.
+    pub model: String,
     pub dx_mm: f64,
     pub seed: u32,
     pub particles: usize,
     pub failed_fraction: f64,
+    pub damaged_fraction: f64,
+    pub cracked_fraction: f64,
+    pub dissipated_energy_j_per_m: f64,
     pub crack_count: usize,
+    /// Skeleton length of the counted cracks (mm).
     pub crack_length_mm: f64,
+    pub crack_spanning_tree_mm: f64,
     pub dominant_cracks: usize,
+    pub crack_width_mean_um: f64,
+    pub crack_width_max_um: f64,
+    /// Equilibria solved and their CG iterations over the run (the humidity solves' are not
+    /// counted).
+    pub equilibria: u64,
+    pub mechanics_iterations: u64,
     pub wall_s: f64,
 }
 
-fn crack_run(presets_dir: &Path, preset: &str, dx_mm: f64, seed: u32, extra: &[String]) -> Result<CrackRun> {
-    let started = Instant::now();
-    let mut overrides = vec![parse_set(&format!("geometry.dx_mm={dx_mm}"))?, parse_set(&format!("seed={seed}"))?];
+/// What one crack run varies: the fracture law, the spacing and the random structure.
+struct CrackCase<'a> {
+    model: &'a str,
+    dx_mm: f64,
+    seed: u32,
+}
+
+/// The preset of one crack run, checked (a bad law or spacing is an error naming the key).
+fn crack_preset(presets_dir: &Path, preset: &str, case: &CrackCase, extra: &[String]) -> Result<Preset> {
+    let mut overrides = vec![
+        parse_set(&format!("geometry.dx_mm={}", case.dx_mm))?,
+        parse_set(&format!("seed={}", case.seed))?,
+        parse_set(&format!("cracks.model=\"{}\"", case.model))?,
+    ];
     for s in extra {
         overrides.push(parse_set(s)?);
     }
-    let preset = Preset::load(&presets_dir.join(format!("{preset}.toml")), &overrides)?;
+    Ok(Preset::load(&presets_dir.join(format!("{preset}.toml")), &overrides)?)
+}
+
+fn crack_run(presets_dir: &Path, preset: &str, case: &CrackCase, extra: &[String]) -> Result<CrackRun> {
+    let started = Instant::now();
+    let preset = crack_preset(presets_dir, preset, case, extra)?;
     let mut sim = Simulation::new(preset.to_config())?;
     while sim.step()?.is_some() {}
     let m = sim.metrics();
+    let counts = sim.counts();
     Ok(CrackRun {
-        dx_mm,
-        seed,
+        model: case.model.to_string(),
+        dx_mm: case.dx_mm,
+        seed: case.seed,
         particles: sim.particles().n_real,
         failed_fraction: m.failed_fraction.unwrap_or(0.0),
+        damaged_fraction: m.damaged_fraction.unwrap_or(0.0),
+        cracked_fraction: m.cracked_fraction.unwrap_or(0.0),
+        dissipated_energy_j_per_m: m.dissipated_energy_j_per_m.unwrap_or(0.0),
         crack_count: m.crack_count.unwrap_or(0),
         crack_length_mm: m.crack_length_mm.unwrap_or(0.0),
+        crack_spanning_tree_mm: m.crack_spanning_tree_mm.unwrap_or(0.0),
         dominant_cracks: m.dominant_cracks.unwrap_or(0),
+        crack_width_mean_um: m.crack_width_mean_um.unwrap_or(0.0),
+        crack_width_max_um: m.crack_width_max_um.unwrap_or(0.0),
+        equilibria: counts.mechanics_solves,
+        mechanics_iterations: counts.mechanics_iterations,
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
@@ -305,6 +347,20 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
             eprintln!("{s}");
         }
     };
+    // Part 2's plan first, so that a bad law or spacing is refused before part 1 runs: D1, full
+    // drying (quick: a week), per fracture law, resolution and seed.
+    let dxs =
+        options.crack_dx_mm.clone().unwrap_or_else(|| if options.quick { vec![2.0, 1.5] } else { vec![1.0, 0.5] });
+    let seeds = seeds_per_dx(options.seeds.as_deref(), dxs.len(), if options.quick { 2 } else { 3 })?;
+    let models = options.crack_models.clone().unwrap_or_else(|| vec!["strength".into(), "crack_band".into()]);
+    let extra: Vec<String> = if options.quick { sets(&["drying.t_end_days=7"]) } else { Vec::new() };
+    let crack_scene = format!("D1 {}", extra.join(" ")).trim().to_string();
+    for model in &models {
+        for &dx_mm in &dxs {
+            crack_preset(&options.presets_dir, "D1", &CrackCase { model, dx_mm, seed: 1 }, &extra)
+                .with_context(|| format!("study crack part: --crack-models {model}, --crack-dx {dx_mm}"))?;
+        }
+    }
     let plan = sweep(options.quick);
     let mut points = Vec::new();
     for (k, (problem, varied, sets)) in plan.into_iter().enumerate() {
@@ -326,26 +382,26 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
     }
     mark_pareto(&mut points);
 
-    // Part 2: D1, full drying, at each resolution and seed (quick: a week of drying).
-    let dxs =
-        options.crack_dx_mm.clone().unwrap_or_else(|| if options.quick { vec![2.0, 1.5] } else { vec![1.0, 0.5] });
-    let seeds = options.seeds.unwrap_or(if options.quick { 2 } else { 3 });
-    let extra: Vec<String> = if options.quick { sets(&["drying.t_end_days=7"]) } else { Vec::new() };
-    let crack_scene = format!("D1 {}", extra.join(" ")).trim().to_string();
     let mut cracks = Vec::new();
-    for &dx in &dxs {
-        for seed in 1..=seeds {
-            let r = crack_run(&options.presets_dir, "D1", dx, seed, &extra)
-                .with_context(|| format!("study crack run dx = {dx} mm, seed {seed}"))?;
-            say(&format!(
-                "[cracks] dx {dx} mm seed {seed}: failed {:.2} %, {} cracks, {:.0} mm, {} dominant  {:.1} s",
-                r.failed_fraction * 100.0,
-                r.crack_count,
-                r.crack_length_mm,
-                r.dominant_cracks,
-                r.wall_s
-            ));
-            cracks.push(r);
+    for model in &models {
+        for (&dx, &n_seeds) in dxs.iter().zip(&seeds) {
+            for seed in 1..=n_seeds {
+                let case = CrackCase { model, dx_mm: dx, seed };
+                let r = crack_run(&options.presets_dir, "D1", &case, &extra)
+                    .with_context(|| format!("study crack run {model}, dx = {dx} mm, seed {seed}"))?;
+                say(&format!(
+                    "[cracks] {model} dx {dx} mm seed {seed}: damaged {:.2} %, {:.3} J/m, {} cracks, {:.0} mm, {} dominant, \
+                     {} mechanics CG iterations  {:.1} s",
+                    r.damaged_fraction * 100.0,
+                    r.dissipated_energy_j_per_m,
+                    r.crack_count,
+                    r.crack_length_mm,
+                    r.dominant_cracks,
+                    r.mechanics_iterations,
+                    r.wall_s
+                ));
+                cracks.push(r);
+            }
         }
     }
     let result = StudyResult { points, cracks, crack_scene, wall_s: started.elapsed().as_secs_f64() };
@@ -385,24 +441,50 @@ pub fn points_csv(points: &[Point]) -> String {
     out
 }
 
+/// The CSV header of `cracks.csv`.
+pub const CRACKS_HEADER: &str = "model,dx_mm,seed,particles,failed_fraction,damaged_fraction,cracked_fraction,\
+dissipated_energy_j_per_m,crack_count,crack_length_mm,crack_spanning_tree_mm,dominant_cracks,crack_width_mean_um,\
+crack_width_max_um,equilibria,mechanics_iterations,wall_s";
+
 pub fn cracks_csv(runs: &[CrackRun]) -> String {
-    let mut out =
-        String::from("dx_mm,seed,particles,failed_fraction,crack_count,crack_length_mm,dominant_cracks,wall_s\n");
+    let mut out = format!("{CRACKS_HEADER}\n");
     for r in runs {
         let _ = writeln!(
             out,
-            "{},{},{},{:.6},{},{:.3},{},{:.3}",
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{},{:.3},{:.3},{},{:.4},{:.4},{},{},{:.3}",
+            r.model,
             r.dx_mm,
             r.seed,
             r.particles,
             r.failed_fraction,
+            r.damaged_fraction,
+            r.cracked_fraction,
+            r.dissipated_energy_j_per_m,
             r.crack_count,
             r.crack_length_mm,
+            r.crack_spanning_tree_mm,
             r.dominant_cracks,
+            r.crack_width_mean_um,
+            r.crack_width_max_um,
+            r.equilibria,
+            r.mechanics_iterations,
             r.wall_s
         );
     }
     out
+}
+
+/// The seeds of each resolution: one count for all, or one per resolution.
+fn seeds_per_dx(given: Option<&[u32]>, resolutions: usize, default: u32) -> Result<Vec<u32>> {
+    match given {
+        None => Ok(vec![default; resolutions]),
+        Some([n]) => Ok(vec![*n; resolutions]),
+        Some(list) if list.len() == resolutions => Ok(list.to_vec()),
+        Some(list) => anyhow::bail!(
+            "--seeds: {} counts for {resolutions} resolutions (allowed: one count for all, or one per --crack-dx)",
+            list.len()
+        ),
+    }
 }
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {
@@ -412,49 +494,87 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// Per crack metric: the spread across seeds at each dx and the change of the mean across dx.
+/// Per fracture law and crack metric: the spread across seeds at each dx and the change of the
+/// mean across dx.
 pub struct MetricSpread {
+    pub model: String,
     pub name: &'static str,
-    /// (dx, mean, sd) per resolution, in the order run.
-    pub by_dx: Vec<(f64, f64, f64)>,
+    /// (dx, seeds, mean, sd) per resolution, in the order run.
+    pub by_dx: Vec<(f64, usize, f64, f64)>,
     /// Largest change of the mean between resolutions.
     pub resolution_shift: f64,
+    /// Change of the mean between the two finest resolutions, relative to the coarser of them
+    /// (%): what issue 13 asks to stay below 10 % from 0.5 to 0.25 mm.
+    pub finest_change_pct: Option<f64>,
     /// Largest standard deviation across seeds at one resolution.
     pub seed_sd: f64,
 }
 
+type Metric = (&'static str, fn(&CrackRun) -> f64);
+
+/// The metrics of the crack table, in its order.
+const CRACK_METRICS: [Metric; 13] = [
+    ("failed fraction (%)", |r| r.failed_fraction * 100.0),
+    ("damaged fraction (%)", |r| r.damaged_fraction * 100.0),
+    ("cracked-through fraction (%)", |r| r.cracked_fraction * 100.0),
+    ("dissipated energy (J/m)", |r| r.dissipated_energy_j_per_m),
+    ("crack count", |r| r.crack_count as f64),
+    ("crack length, skeleton (mm)", |r| r.crack_length_mm),
+    ("spanning tree (mm)", |r| r.crack_spanning_tree_mm),
+    ("dominant cracks", |r| r.dominant_cracks as f64),
+    ("crack width mean (µm)", |r| r.crack_width_mean_um),
+    ("crack width max (µm)", |r| r.crack_width_max_um),
+    ("equilibria", |r| r.equilibria as f64),
+    ("mechanics CG iterations", |r| r.mechanics_iterations as f64),
+    ("wall time (s)", |r| r.wall_s),
+];
+
 pub fn crack_spreads(runs: &[CrackRun]) -> Vec<MetricSpread> {
-    let mut dxs: Vec<f64> = Vec::new();
+    let mut models: Vec<&str> = Vec::new();
     for r in runs {
-        if !dxs.contains(&r.dx_mm) {
-            dxs.push(r.dx_mm);
+        if !models.contains(&r.model.as_str()) {
+            models.push(&r.model);
         }
     }
-    type Metric = (&'static str, fn(&CrackRun) -> f64);
-    let metrics: [Metric; 4] = [
-        ("failed fraction (%)", |r| r.failed_fraction * 100.0),
-        ("crack count", |r| r.crack_count as f64),
-        ("crack length (mm)", |r| r.crack_length_mm),
-        ("dominant cracks", |r| r.dominant_cracks as f64),
-    ];
-    metrics
-        .iter()
-        .map(|(name, f)| {
-            let by_dx: Vec<(f64, f64, f64)> = dxs
+    let mut out = Vec::new();
+    for model in models {
+        let of_model: Vec<&CrackRun> = runs.iter().filter(|r| r.model == model).collect();
+        let mut dxs: Vec<f64> = Vec::new();
+        for r in &of_model {
+            if !dxs.contains(&r.dx_mm) {
+                dxs.push(r.dx_mm);
+            }
+        }
+        for (name, f) in CRACK_METRICS {
+            let by_dx: Vec<(f64, usize, f64, f64)> = dxs
                 .iter()
                 .map(|&dx| {
-                    let vals: Vec<f64> = runs.iter().filter(|r| r.dx_mm == dx).map(f).collect();
+                    let vals: Vec<f64> = of_model.iter().filter(|r| r.dx_mm == dx).map(|r| f(r)).collect();
                     let (m, s) = mean_sd(&vals);
-                    (dx, m, s)
+                    (dx, vals.len(), m, s)
                 })
                 .collect();
-            let means: Vec<f64> = by_dx.iter().map(|b| b.1).collect();
+            let means: Vec<f64> = by_dx.iter().map(|b| b.2).collect();
             let lo = means.iter().cloned().fold(f64::INFINITY, f64::min);
             let hi = means.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let seed_sd = by_dx.iter().map(|b| b.2).fold(0.0, f64::max);
-            MetricSpread { name, by_dx, resolution_shift: hi - lo, seed_sd }
-        })
-        .collect()
+            let seed_sd = by_dx.iter().map(|b| b.3).fold(0.0, f64::max);
+            let mut by_size = by_dx.clone();
+            by_size.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let finest_change_pct = match by_size.as_slice() {
+                [.., coarser, finest] if coarser.2 != 0.0 => Some(100.0 * (finest.2 / coarser.2 - 1.0)),
+                _ => None,
+            };
+            out.push(MetricSpread {
+                model: model.to_string(),
+                name,
+                by_dx,
+                resolution_shift: hi - lo,
+                finest_change_pct,
+                seed_sd,
+            });
+        }
+    }
+    out
 }
 
 pub fn markdown(result: &StudyResult, quick: bool) -> String {
@@ -524,27 +644,47 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
     }
     let _ = writeln!(md, "\n## Crack metrics: resolution against random structure (`{}`)\n", result.crack_scene);
     let spreads = crack_spreads(&result.cracks);
-    if let Some(first) = spreads.first() {
-        let _ = write!(md, "| metric |");
-        for (dx, _, _) in &first.by_dx {
-            let _ = write!(md, " dx {dx} mm (mean ± sd) |");
+    let mut models: Vec<&str> = Vec::new();
+    for sp in &spreads {
+        if !models.contains(&sp.model.as_str()) {
+            models.push(&sp.model);
         }
-        let _ = writeln!(md, " change with dx | sd across seeds |");
-        let _ = writeln!(md, "|---|{}---:|---:|", "---:|".repeat(first.by_dx.len()));
-        for s in &spreads {
-            let _ = write!(md, "| {} |", s.name);
-            for (_, m, sd) in &s.by_dx {
-                let _ = write!(md, " {m:.2} ± {sd:.2} |");
-            }
-            let _ = writeln!(md, " {:.2} | {:.2} |", s.resolution_shift, s.seed_sd);
-        }
-        let _ = writeln!(
-            md,
-            "\nA difference between two schemes is real when it exceeds both the change with dx \
-             (discretisation) and about two standard deviations across seeds (random structure)."
-        );
     }
+    for model in models {
+        let rows: Vec<&MetricSpread> = spreads.iter().filter(|sp| sp.model == model).collect();
+        let _ = writeln!(md, "### `cracks.model = \"{model}\"`\n");
+        let _ = write!(md, "| metric |");
+        for (dx, n, _, _) in &rows[0].by_dx {
+            let _ = write!(md, " dx {dx} mm ({n} seeds) |");
+        }
+        let _ = writeln!(md, " change with dx | finest step (%) | sd across seeds |");
+        let _ = writeln!(md, "|---|{}---:|---:|---:|", "---:|".repeat(rows[0].by_dx.len()));
+        for sp in rows {
+            let _ = write!(md, "| {} |", sp.name);
+            for (_, _, m, sd) in &sp.by_dx {
+                let _ = write!(md, " {} ± {} |", significant(*m), significant(*sd));
+            }
+            let change = sp.finest_change_pct.map_or(String::from("–"), |c| format!("{c:+.1}"));
+            let _ = writeln!(md, " {} | {change} | {} |", significant(sp.resolution_shift), significant(sp.seed_sd));
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(
+        md,
+        "A difference between two schemes is real when it exceeds both the change with dx \
+         (discretisation) and about two standard deviations across seeds (random structure). \
+         \"finest step\" is the change of the mean between the two finest spacings."
+    );
     md
+}
+
+/// Four significant figures, without an exponent for the magnitudes of the crack table.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (3 - x.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    format!("{x:.decimals$}")
 }
 
 /// The families of settings the plot colours, in legend order.

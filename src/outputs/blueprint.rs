@@ -56,7 +56,7 @@ const PLOTS: &[Plot] = &[
     Plot { title: "Cracks (count)", series: &["/stats/crack_count", "/stats/dominant_cracks"], needs: Needs::Cracks },
     Plot {
         title: "Crack length (mm)",
-        series: &["/stats/crack_length_mm", "/stats/crack_skeleton_mm"],
+        series: &["/stats/crack_length_mm", "/stats/crack_spanning_tree_mm"],
         needs: Needs::Cracks,
     },
     Plot {

@@ -371,7 +371,7 @@ impl Observer for RerunObserver {
             ("/stats/lattice_axis_share", metrics.lattice_axis_share),
             ("/stats/crack_count", metrics.crack_count.map(|c| c as f64)),
             ("/stats/crack_length_mm", metrics.crack_length_mm),
-            ("/stats/crack_skeleton_mm", metrics.crack_skeleton_mm),
+            ("/stats/crack_spanning_tree_mm", metrics.crack_spanning_tree_mm),
             ("/stats/dominant_cracks", metrics.dominant_cracks.map(|c| c as f64)),
             ("/stats/max_principal_stress_mpa", metrics.max_principal_stress_mpa),
             ("/stats/mechanics/equilibria", metrics.equilibria.map(|c| c as f64)),

@@ -25,7 +25,7 @@ pub struct SummaryStep {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub crack_length_mm: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub crack_skeleton_mm: Option<f64>,
+    pub crack_spanning_tree_mm: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dominant_cracks: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -62,7 +62,7 @@ impl From<&StepMetrics> for SummaryStep {
             failed_fraction: m.failed_fraction,
             crack_count: m.crack_count,
             crack_length_mm: m.crack_length_mm,
-            crack_skeleton_mm: m.crack_skeleton_mm,
+            crack_spanning_tree_mm: m.crack_spanning_tree_mm,
             dominant_cracks: m.dominant_cracks,
             max_principal_stress_mpa: m.max_principal_stress_mpa,
             damaged_fraction: m.damaged_fraction,

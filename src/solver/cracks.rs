@@ -1,7 +1,9 @@
 //! Cracks from failed particles (docs/model.md §7): connected sets of failed particles (neighbours
-//! within 1.5·dx), each measured by the minimum spanning tree of its particle centres and by
-//! its skeleton (the set thinned to curves one particle wide), which does not count a thick
-//! crack twice and whose links are the crack centre lines the viewer draws.
+//! within 1.5·dx), each measured by its skeleton (the set thinned to curves one particle wide),
+//! which does not count a thick crack twice and whose links are the crack centre lines the viewer
+//! draws. A crack counts, is dominant, and is ranked by its skeleton's length; the minimum
+//! spanning tree of its particle centres, about N_failed·dx, is kept beside it for comparison
+//! with the seed's measure.
 
 use super::geometry::ParticleSet;
 use super::meso::Phase;
@@ -14,9 +16,9 @@ pub struct Crack {
     pub particles: Vec<u32>,
     /// Minimum-spanning-tree edges (particle index pairs).
     pub segments: Vec<(u32, u32)>,
-    /// Total MST length (m).
-    pub length_m: f64,
-    /// Length of its skeleton (m).
+    /// Total MST length (m): a crack two particles thick counts about twice.
+    pub spanning_tree_m: f64,
+    /// Length of its skeleton (m): the crack's length.
     pub skeleton_m: f64,
     /// Its skeleton particles, each with the skeleton length it carries (m).
     pub skeleton: Vec<(u32, f64)>,
@@ -24,7 +26,7 @@ pub struct Crack {
     pub skeleton_links: Vec<(u32, u32)>,
     /// Contains a particle of the outermost layer (within one spacing of r = R).
     pub reaches_surface: bool,
-    /// At least the counting length, and at least the dominant length.
+    /// Its skeleton at least the counting length, and at least the dominant length.
     pub counted: bool,
     pub dominant: bool,
     /// Contains an ITZ particle or borders one.
@@ -36,17 +38,18 @@ pub struct Crack {
 /// Crack metrics of one state (docs/model.md §7).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CrackAnalysis {
-    /// All connected sets, longest first (including those shorter than the counting length).
+    /// All connected sets, longest skeleton first (including those shorter than the counting
+    /// length).
     pub cracks: Vec<Crack>,
-    /// Cracks at least `min_length_m` long.
+    /// Cracks whose skeleton is at least `min_length_m` long.
     pub count: usize,
-    /// Total length of the counted cracks (m).
-    pub total_length_m: f64,
     /// Total skeleton length of the counted cracks (m).
-    pub total_skeleton_m: f64,
-    /// Length of the longest crack (m).
+    pub total_length_m: f64,
+    /// Total spanning-tree length of the counted cracks (m).
+    pub total_spanning_tree_m: f64,
+    /// Skeleton length of the longest crack (m).
     pub longest_m: f64,
-    /// Cracks at least `dominant_length_m` long.
+    /// Cracks whose skeleton is at least `dominant_length_m` long.
     pub dominant: usize,
     /// Failed particles by phase (`Phase::ALL` order) and in total.
     pub failed_by_phase: [usize; 3],
@@ -85,8 +88,8 @@ impl DisjointSet {
 }
 
 /// Finds the cracks among the failed real particles. `adjacency` lists neighbours within
-/// 1.5·dx; a crack counts when its length is at least `min_length_m`, and is dominant from
-/// `dominant_length_m`.
+/// 1.5·dx; a crack counts when its skeleton is at least `min_length_m` long, and is dominant
+/// from `dominant_length_m`.
 pub fn analyse(
     particles: &ParticleSet,
     adjacency: &NeighbourList,
@@ -136,7 +139,7 @@ pub fn analyse(
             analysis.cracks.push(Crack {
                 particles: Vec::new(),
                 segments: Vec::new(),
-                length_m: 0.0,
+                spanning_tree_m: 0.0,
                 skeleton_m: 0.0,
                 skeleton: Vec::new(),
                 skeleton_links: Vec::new(),
@@ -159,7 +162,7 @@ pub fn analyse(
     for (d, a, b) in tree {
         let k = index_of_root[&sets.find(a)];
         analysis.cracks[k].segments.push((a, b));
-        analysis.cracks[k].length_m += d;
+        analysis.cracks[k].spanning_tree_m += d;
     }
     let skeleton = skeleton_of(particles, &failed_list);
     for (i, length) in skeleton.points {
@@ -171,18 +174,23 @@ pub fn analyse(
         let k = index_of_root[&sets.find(a)];
         analysis.cracks[k].skeleton_links.push((a, b));
     }
-    analysis.cracks.sort_by(|a, b| b.length_m.total_cmp(&a.length_m).then(a.particles[0].cmp(&b.particles[0])));
+    analysis.cracks.sort_by(|a, b| {
+        b.skeleton_m
+            .total_cmp(&a.skeleton_m)
+            .then(b.spanning_tree_m.total_cmp(&a.spanning_tree_m))
+            .then(a.particles[0].cmp(&b.particles[0]))
+    });
     for c in &mut analysis.cracks {
-        c.counted = c.length_m >= min_length_m * (1.0 - 1e-9);
-        c.dominant = c.length_m >= dominant_length_m * (1.0 - 1e-9);
+        c.counted = c.skeleton_m >= min_length_m * (1.0 - 1e-9);
+        c.dominant = c.skeleton_m >= dominant_length_m * (1.0 - 1e-9);
         if c.counted {
             analysis.count += 1;
-            analysis.total_length_m += c.length_m;
-            analysis.total_skeleton_m += c.skeleton_m;
+            analysis.total_length_m += c.skeleton_m;
+            analysis.total_spanning_tree_m += c.spanning_tree_m;
         }
         analysis.dominant += c.dominant as usize;
     }
-    analysis.longest_m = analysis.cracks.first().map_or(0.0, |c| c.length_m);
+    analysis.longest_m = analysis.cracks.first().map_or(0.0, |c| c.skeleton_m);
     analysis
 }
 
@@ -314,7 +322,7 @@ mod tests {
         assert!((a.total_length_m - 10e-3).abs() < 1e-12);
         assert!(a.cracks[0].reaches_surface && !a.cracks[1].reaches_surface);
         assert_eq!(a.cracks[0].segments.len(), 10);
-        assert!((a.cracks[1].length_m - 2f64.sqrt() * dx).abs() < 1e-12);
+        assert!((a.cracks[1].spanning_tree_m - 2f64.sqrt() * dx).abs() < 1e-12);
         assert_eq!(a.failed, 13);
         assert_eq!(a.failed_by_phase, [13, 0, 0]);
         // A line one particle wide is its own skeleton.
@@ -345,7 +353,7 @@ mod tests {
             let failed: Vec<bool> = (0..p.n_real).map(|i| inside(grid(i).0, grid(i).1)).collect();
             let a = analyse(&p, &adjacency, &phases, &failed, 2.0 * dx, 10e-3);
             assert_eq!(a.cracks.len(), 1);
-            let (mst, skeleton) = (a.cracks[0].length_m, a.cracks[0].skeleton_m);
+            let (mst, skeleton) = (a.cracks[0].spanning_tree_m, a.cracks[0].skeleton_m);
             println!(
                 "{name}: spanning tree {:.1} mm, skeleton {:.2} mm, length {:.2} mm",
                 mst * 1e3,
@@ -358,5 +366,37 @@ mod tests {
                 "{name}: skeleton {skeleton}"
             );
         }
+    }
+
+    /// A crack is counted, ranked and called dominant by its skeleton: a band three particles
+    /// thick and 8 mm long has 26 mm of spanning tree (dominant by the seed's measure) but is
+    /// an 8 mm crack, not dominant; a line 12 mm long beside it is the longest and dominant;
+    /// and a blob 2 × 2 thins to less than the counting length.
+    #[test]
+    fn cracks_are_counted_by_their_skeleton() {
+        let dx = 1e-3;
+        let (p, adjacency, phases) = mortar_disk(dx);
+        let grid = |i: usize| ((p.x[i] / dx).round() as i64, (p.y[i] / dx).round() as i64);
+        let failed: Vec<bool> = (0..p.n_real)
+            .map(|i| {
+                let (x, y) = grid(i);
+                let band = (-4..=4).contains(&x) && (6..=8).contains(&y);
+                let line = (-6..=6).contains(&x) && y == -6;
+                let blob = (10..=11).contains(&x) && (0..=1).contains(&y);
+                band || line || blob
+            })
+            .collect();
+        let a = analyse(&p, &adjacency, &phases, &failed, 2.0 * dx, 10e-3);
+        assert_eq!(a.cracks.len(), 3);
+        let (line, band, blob) = (&a.cracks[0], &a.cracks[1], &a.cracks[2]);
+        assert_eq!((line.particles.len(), band.particles.len(), blob.particles.len()), (13, 27, 4));
+        assert!((line.skeleton_m - 12e-3).abs() < 1e-12 && line.dominant);
+        assert!((band.spanning_tree_m - 26e-3).abs() < 1e-12, "{}", band.spanning_tree_m);
+        assert!(band.skeleton_m <= 8e-3 + 1e-12 && band.counted && !band.dominant, "{}", band.skeleton_m);
+        assert!(blob.skeleton_m < 2.0 * dx && !blob.counted, "{}", blob.skeleton_m);
+        assert_eq!((a.count, a.dominant), (2, 1));
+        assert!((a.total_length_m - line.skeleton_m - band.skeleton_m).abs() < 1e-12);
+        assert!((a.total_spanning_tree_m - 12e-3 - 26e-3).abs() < 1e-12);
+        assert!((a.longest_m - 12e-3).abs() < 1e-12);
     }
 }

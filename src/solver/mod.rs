@@ -178,7 +178,7 @@ pub struct SimulationConfig {
     pub mechanics: MechanicsOptions,
     pub failure: FailureOptions,
     pub fracture: FractureConfig,
-    /// A crack counts from this spanning-tree length (m; docs/model.md §7, 1 mm).
+    /// A crack counts from this skeleton length (m; docs/model.md §7, 1 mm).
     pub min_crack_length_m: f64,
     /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
     pub dominant_crack_length_m: f64,
@@ -246,9 +246,11 @@ pub struct StepMetrics {
     pub max_humidity: f64,
     pub failed_fraction: Option<f64>,
     pub crack_count: Option<usize>,
-    pub crack_length_mm: Option<f64>,
     /// Total skeleton length of the counted cracks (mm): a thick crack counts once.
-    pub crack_skeleton_mm: Option<f64>,
+    pub crack_length_mm: Option<f64>,
+    /// Total spanning-tree length of the counted cracks (mm), about N_failed·dx: the seed's
+    /// kind of measure, kept to compare with it.
+    pub crack_spanning_tree_mm: Option<f64>,
     pub dominant_cracks: Option<usize>,
     pub max_principal_stress_mpa: Option<f64>,
     /// Share of the real particles with any damage (s < 1), and the energy the fracture law
@@ -647,7 +649,7 @@ impl Simulation {
         let failed_fraction = cracks.and(failed).map(|f| f as f64 / n_real);
         let crack_count = cracks.map(|c| c.count);
         let crack_length_mm = cracks.map(|c| c.total_length_m * units::MM_PER_M);
-        let crack_skeleton_mm = cracks.map(|c| c.total_skeleton_m * units::MM_PER_M);
+        let crack_spanning_tree_mm = cracks.map(|c| c.total_spanning_tree_m * units::MM_PER_M);
         let dominant_cracks = cracks.map(|c| c.dominant);
         let damaged_fraction = self
             .fracture
@@ -677,7 +679,7 @@ impl Simulation {
             failed_fraction,
             crack_count,
             crack_length_mm,
-            crack_skeleton_mm,
+            crack_spanning_tree_mm,
             dominant_cracks,
             max_principal_stress_mpa,
             damaged_fraction,

@@ -105,6 +105,8 @@ pub struct RunChecks {
     pub unconverged: usize,
     pub largest_displacement_m: f64,
     pub failed: usize,
+    /// Particles with any damage (stiffness factor below 1) at the end.
+    pub damaged: usize,
 }
 
 /// Runs a scene to the end, asserting after every step the invariants of issue 5's hard-case
@@ -125,6 +127,8 @@ pub fn run_checked(
     let slack = 1e-9 + humidity_slack * (h0 - hb);
     let mut checks = RunChecks::default();
     let mut moisture = sim.metrics().total_moisture_m2;
+    let mut stiffness: Vec<f64> = sim.mechanics().map(|m| m.stiffness().to_vec()).unwrap_or_default();
+    let mut dissipated = 0.0f64;
     while let Some(report) = sim.step().unwrap_or_else(|e| panic!("{label}: {e}")) {
         let m = sim.metrics();
         assert!(sim.humidity_all().iter().all(|h| h.is_finite()), "{label}: humidity not finite at step {}", m.step);
@@ -150,7 +154,21 @@ pub fn run_checked(
                 assert!(allow_unconverged, "{label}: equilibrium not reached at step {}: {e:?}", m.step);
             }
         }
+        // Damage never decreases, and neither does the energy fracture has dissipated.
+        if let Some(e) = m.dissipated_energy_j_per_m {
+            assert!(
+                e.is_finite() && e >= dissipated,
+                "{label}: dissipated energy {dissipated} → {e} at step {}",
+                m.step
+            );
+            dissipated = e;
+        }
         if let Some(mech) = sim.mechanics() {
+            for (k, (now, before)) in mech.stiffness().iter().zip(&stiffness).enumerate() {
+                assert!(now <= before, "{label}: particle {k} healed at step {}: stiffness {before} → {now}", m.step);
+            }
+            stiffness.clear();
+            stiffness.extend_from_slice(mech.stiffness());
             for (k, s) in mech.stress().iter().enumerate() {
                 assert!(s.iter().all(|v| v.is_finite()), "{label}: stress of particle {k} not finite");
             }
@@ -172,14 +190,16 @@ pub fn run_checked(
     checks.steps = sim.step_count();
     checks.solves = sim.counts().mechanics_solves;
     checks.failed = sim.mechanics().map_or(0, |m| m.intact().iter().filter(|ok| !**ok).count());
+    checks.damaged = sim.mechanics().map_or(0, |m| m.stiffness().iter().filter(|&&s| s < 1.0).count());
     println!(
-        "{label}: {} steps, {} solves ({} unconverged), largest displacement {:.2} µm = {:.3} dx, {} failed",
+        "{label}: {} steps, {} solves ({} unconverged), largest displacement {:.2} µm = {:.3} dx, {} failed, {} damaged",
         checks.steps,
         checks.solves,
         checks.unconverged,
         checks.largest_displacement_m * 1e6,
         checks.largest_displacement_m / dx,
-        checks.failed
+        checks.failed,
+        checks.damaged
     );
     (sim, checks)
 }

@@ -217,6 +217,50 @@ impl LatticeStencil {
     }
 }
 
+impl LatticeStencil {
+    /// Writes `values` (one per pair of `topo`) into the per-cell, per-entry table `table`
+    /// (row-blocked with one component per stencil entry, allocated at first use) for the
+    /// particles marked in `rows`. Pairs the stencil leaves out are skipped; entries towards
+    /// empty cells stay 0.
+    pub(super) fn scatter_pair_values(&self, topo: &Topology, values: &[f64], rows: &[bool], table: &mut Vec<f64>) {
+        let entries = self.offset.len();
+        if table.is_empty() {
+            *table = vec![0.0; entries * self.cells];
+        }
+        for (i, _) in rows.iter().enumerate().filter(|(_, &on)| on) {
+            let cell = self.cell_of[i] as usize;
+            let (r, x) = (cell / self.width, cell % self.width);
+            for p in topo.offsets[i]..topo.offsets[i + 1] {
+                if let Some(e) = self.entry_of_pair[p] {
+                    table[(r * entries + e as usize) * self.width + x] = values[p];
+                }
+            }
+        }
+    }
+}
+
+/// Where the sweeps read a pair's factor, 1 where it carries all, 0 where nothing.
+#[derive(Clone, Copy)]
+pub(super) enum PairFactors<'a> {
+    /// The neighbour cell's mask (the seed's rule: intact or failed).
+    Mask(&'a [f64]),
+    /// One factor per cell and stencil entry (the crack band's η, see
+    /// [`LatticeStencil::scatter_pair_values`]).
+    PerEntry(&'a [f64]),
+}
+
+impl PairFactors<'_> {
+    /// The factors of stencil entry `s` along grid row `r`, one per particle of the row.
+    #[inline(always)]
+    fn row(&self, st: &LatticeStencil, r: usize, s: usize) -> &[f64] {
+        let l = st.rows[r].count;
+        match *self {
+            PairFactors::Mask(mask) => &mask[at(st, 1, r, 0, st.offset[s])..][..l],
+            PairFactors::PerEntry(table) => &table[at(st, st.offset.len(), r, s, [0, 0])..][..l],
+        }
+    }
+}
+
 /// Whether the CPU has AVX2 (checked once per operator; the sweeps are compiled twice).
 fn wide_vectors() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -284,10 +328,10 @@ pub(super) fn split_mut<const K: usize>(data: &mut [f64], len: usize) -> [&mut [
 
 /// Pass 1 of the operator along grid row `r`: for each particle of the row, the sums
 /// A = Σ_s m_j (u_j − u_i) ⊗ g_s and Aω = Σ_s ω_s m_j (u_j − u_i) ⊗ x_s, into
-/// `sums[f·count + k]` (f: A row-major, then Aω). `disp` holds u (2 components), `mask` the
-/// cell masks (1 component). Call it inside [`LatticeStencil::vectorised`].
+/// `sums[f·count + k]` (f: A row-major, then Aω), each pair weighted by its factor. `disp`
+/// holds u (2 components). Call it inside [`LatticeStencil::vectorised`].
 #[inline(always)]
-pub(super) fn pair_sums_row(st: &LatticeStencil, r: usize, disp: &[f64], mask: &[f64], sums: &mut [f64]) {
+pub(super) fn pair_sums_row(st: &LatticeStencil, r: usize, disp: &[f64], factors: PairFactors, sums: &mut [f64]) {
     let l = st.rows[r].count;
     sums[..8 * l].fill(0.0);
     let [a0, a1, a2, a3, b0, b1, b2, b3] = split_mut::<8>(sums, l);
@@ -295,7 +339,7 @@ pub(super) fn pair_sums_row(st: &LatticeStencil, r: usize, disp: &[f64], mask: &
     for s in 0..st.offset.len() {
         let o = st.offset[s];
         let (vx, vy) = (&disp[at(st, 2, r, 0, o)..][..l], &disp[at(st, 2, r, 1, o)..][..l]);
-        let m = &mask[at(st, 1, r, 0, o)..][..l];
+        let m = factors.row(st, r, s);
         let ([gx, gy], [sx, sy], w) = (st.grad[s], st.sep[s], st.w[s]);
         for k in 0..l {
             let dx = (vx[k] - ux[k]) * m[k];
@@ -315,9 +359,10 @@ pub(super) fn pair_sums_row(st: &LatticeStencil, r: usize, disp: &[f64], mask: &
 
 /// Pass 2 along grid row `r`: for each particle k of the row, Σ_s −(T L)_j g_s and the
 /// hourglass sum Σ_s ω_s [(c_j + c_k m_j)(u_k − u_j) + c_j H_j x_s], into
-/// `sums[f·count + k]` (f: the two force components, then the two hourglass ones). `per`
-/// holds pass 1's H and T L (8 components), `c_hg` the hourglass factors. Call it inside
-/// [`LatticeStencil::vectorised`].
+/// `sums[f·count + k]` (f: the two force components, then the two hourglass ones), each pair
+/// weighted by its factor. `per` holds pass 1's H and T L (8 components), `c_hg` the hourglass
+/// factors. Under the mask the factor changes no number: a failed or empty neighbour has
+/// c_j = 0 and (H, T L) = 0. Call it inside [`LatticeStencil::vectorised`].
 #[inline(always)]
 pub(super) fn force_sums_row(
     st: &LatticeStencil,
@@ -325,7 +370,7 @@ pub(super) fn force_sums_row(
     per: &[f64],
     disp: &[f64],
     c_hg: &[f64],
-    mask: &[f64],
+    factors: PairFactors,
     sums: &mut [f64],
 ) {
     let l = st.rows[r].count;
@@ -339,13 +384,14 @@ pub(super) fn force_sums_row(
         let (h0, h1, h2, h3) = (field(0), field(1), field(2), field(3));
         let (t0, t1, t2, t3) = (field(4), field(5), field(6), field(7));
         let (vx, vy) = (&disp[at(st, 2, r, 0, o)..][..l], &disp[at(st, 2, r, 1, o)..][..l]);
-        let (m, cj) = (&mask[at(st, 1, r, 0, o)..][..l], &c_hg[at(st, 1, r, 0, o)..][..l]);
+        let (m, cj) = (factors.row(st, r, s), &c_hg[at(st, 1, r, 0, o)..][..l]);
         let ([gx, gy], [sx, sy], w) = (st.grad[s], st.sep[s], st.w[s]);
         for k in 0..l {
-            f0[k] -= t0[k] * gx + t1[k] * gy;
-            f1[k] -= t2[k] * gx + t3[k] * gy;
-            let wc = w * (cj[k] + ck[k] * m[k]);
-            let wj = w * cj[k];
+            f0[k] -= m[k] * (t0[k] * gx + t1[k] * gy);
+            f1[k] -= m[k] * (t2[k] * gx + t3[k] * gy);
+            let wm = w * m[k];
+            let wc = wm * (cj[k] + ck[k]);
+            let wj = wm * cj[k];
             q0[k] += wc * (ux[k] - vx[k]) + wj * (h0[k] * sx + h1[k] * sy);
             q1[k] += wc * (uy[k] - vy[k]) + wj * (h2[k] * sx + h3[k] * sy);
         }

@@ -631,6 +631,97 @@ mod tests {
         }
     }
 
+    /// docs/model.md §6, §7.2: under the crack band's visibility rule the lattice form reads
+    /// each pair's factor η from its per-entry table and gives the per-pair operator's forces
+    /// (which store η·∇W rounded to f32, hence the looser bound) with particles partly damaged,
+    /// cracked through, and the lines of pairs cut between their ends; built in steps by local
+    /// rebuilds, it matches one full rebuild.
+    #[test]
+    fn the_lattice_form_carries_the_crack_bands_pair_factors() {
+        for dx in [0.5e-3, 1e-3] {
+            let mut m = disk(dx, 1.3);
+            m.set_pair_rule(PairRule::Visibility);
+            let humidity: Vec<f64> = (0..m.len()).map(|i| 1.0 - 0.3 * (i as f64 * 0.01).sin().abs()).collect();
+            m.set_humidity(&humidity, 1.0);
+            let n = m.len();
+            for stage in 0..2 {
+                // A line cracked through, then scattered particles off it partly damaged.
+                let changes: Vec<(usize, f64)> = match stage {
+                    0 => (0..n).filter(|&i| m.model.topo.pos[i][1].abs() < 0.3 * dx).map(|i| (i, 0.0)).collect(),
+                    _ => (0..n)
+                        .filter(|&i| i % 13 == 0 && m.stiffness()[i] == 1.0)
+                        .map(|i| (i, 0.2 + 0.05 * (i % 7) as f64))
+                        .collect(),
+                };
+                m.set_stiffness(&changes);
+                m.set_lattice_operator(true);
+                assert!(m.lattice_operator(), "stage {stage}: the lattice form stays in use");
+                for terms in [Terms::WithShrinkage, Terms::Stiffness, Terms::HourglassOnly] {
+                    let d = operator_difference(&mut m, terms);
+                    println!("dx {dx} stage {stage} {terms:?}: {d:.2e}");
+                    assert!(d < 1e-7, "relative difference {d:.2e}");
+                }
+            }
+            let table = m.model.tl.lattice_pair_factors().to_vec();
+            let m2 = &mut m.model;
+            m2.tl.rebuild(&m2.topo, activity(&m2.intact, &m2.stiffness, m2.visibility.as_ref()), None);
+            assert_eq!(table, m.model.tl.lattice_pair_factors(), "local rebuilds left a stale factor");
+            assert!(table.iter().any(|&e| e > 0.0 && e < 1.0) && table.contains(&0.0));
+        }
+    }
+
+    /// docs/model.md §7.2: whether a particle has a gradient is a question of its visible
+    /// pairs' geometry, not of their damage weights. A particle on a strip's straight surface
+    /// whose inward neighbours are all softened to s = 0.2 (its inward pairs carry η = 0.04,
+    /// those along the surface 1) keeps its gradient, and it reproduces a linear displacement
+    /// field exactly; with those neighbours cracked through it is cut off.
+    #[test]
+    fn a_particle_behind_damaged_neighbours_keeps_its_gradient() {
+        let dx = 0.5e-3;
+        let particles = ParticleSet::lattice_strip(0.02, 0.005, dx);
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        let phases = vec![Phase::Mortar; particles.n_real];
+        let mut m = Mechanics::new(&particles, &neighbours, &kernel, &of_phases(&phases), 2e-4, options());
+        m.set_pair_rule(PairRule::Visibility);
+        let pos = m.model.topo.pos.clone();
+        let top = pos.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        let edge = (0..m.len())
+            .filter(|&i| pos[i][1] > top - 1e-9)
+            .min_by(|&a, &b| pos[a][0].abs().total_cmp(&pos[b][0].abs()))
+            .unwrap();
+        let inward: Vec<usize> = m
+            .model
+            .topo
+            .neighbours(edge)
+            .iter()
+            .map(|&j| j as usize)
+            .filter(|&j| pos[j][1] < pos[edge][1] - 0.5 * dx)
+            .collect();
+        assert!(inward.len() >= 6, "{inward:?}");
+        m.set_stiffness(&inward.iter().map(|&j| (j, 0.2)).collect::<Vec<_>>());
+        assert!(!m.detached()[edge], "the surface particle lost its gradient behind softened neighbours");
+        // The test on the weighted moment (before this release) would have cut it off.
+        let weighted = m.model.tl.weighted_moment_over_max_eta(
+            &m.model.topo,
+            &m.model.stiffness,
+            m.model.visibility.as_ref().unwrap(),
+            edge,
+        );
+        println!("weighted moment over max η: {weighted:.3} (threshold {})", total_lagrangian::MIN_MOMENT);
+        assert!(weighted < total_lagrangian::MIN_MOMENT, "{weighted}");
+        // Exact for a linear field: u = G x gives H = G whatever the weights.
+        let g = [[1e-4, 2e-5], [-3e-5, 5e-5]];
+        let u: Vec<[f64; 2]> =
+            pos.iter().map(|p| [g[0][0] * p[0] + g[0][1] * p[1], g[1][0] * p[0] + g[1][1] * p[1]]).collect();
+        let h = m.model.tl.gradient_of(&m.model.topo, &u, edge);
+        for (k, want) in [g[0][0], g[0][1], g[1][0], g[1][1]].into_iter().enumerate() {
+            assert!((h[k] - want).abs() < 1e-4 * 1e-4, "H[{k}] = {} against {want}", h[k]);
+        }
+        m.set_stiffness(&inward.iter().map(|&j| (j, 0.0)).collect::<Vec<_>>());
+        assert!(m.detached()[edge], "cut off by cracked neighbours, it must have no gradient");
+    }
+
     /// The scalar path of the lattice sweeps gives the vector path's forces to the bit, intact
     /// and with failures (on a CPU without AVX2 both runs take the scalar path).
     #[test]

@@ -27,7 +27,7 @@ use crate::solver::linalg::CHUNK;
 
 /// Smallest eigenvalue of the (symmetrised) moment matrix Σ V_j ∇_i W_ij ⊗ x_ij below which a
 /// particle counts as detached: it is ≈ I on a full stencil and ≈ 0.5 I at a straight surface.
-const MIN_MOMENT: f64 = 0.15;
+pub(super) const MIN_MOMENT: f64 = 0.15;
 
 /// A particle with fewer active pairs than this has no gradient (it counts as detached).
 const MIN_ACTIVE_PAIRS: usize = 3;
@@ -74,9 +74,12 @@ pub(super) struct TotalLagrangian {
     /// Whether [`Self::apply`] uses the lattice form (else the per-pair arrays).
     pub(super) use_lattice: bool,
     /// Whether the lattice's cell masks hold every pair's activity (false once pairs carry
-    /// factors between 0 and 1 or are cut by a crack between their ends: then the per-pair
-    /// arrays are used).
+    /// factors between 0 and 1 or are cut by a crack between their ends: then the lattice form
+    /// reads each pair's factor from [`Grid::pair_factor`]).
     lattice_exact: bool,
+    /// Per pair: the crack band's factor η_ij of the last rebuild (empty without the
+    /// visibility rule or a lattice), for the lattice form's per-offset table.
+    pair_eta: Vec<f64>,
 }
 
 /// How the rebuild decides each pair's activity η_ij.
@@ -109,6 +112,10 @@ struct Grid {
     mask: Vec<f64>,
     /// Per cell: the hourglass factor c_i (0 when inactive or empty).
     c_hg: Vec<f64>,
+    /// Per cell and stencil entry (row-blocked, one component per entry): the factor η of the
+    /// pair from the cell's particle to its neighbour at that offset under the crack band's
+    /// visibility rule (0 for an empty neighbour cell); empty until that rule is set.
+    pair_factor: Vec<f64>,
     /// Reused per-cell buffers of the displacement (2 components) and of pass 1's H and T L
     /// (8 components); empty cells stay 0.
     scratch: std::sync::Mutex<(Vec<f64>, Vec<f64>)>,
@@ -187,6 +194,7 @@ impl TotalLagrangian {
             lattice: stencil.map(|stencil| Grid {
                 mask: vec![0.0; stencil.cells],
                 c_hg: vec![0.0; stencil.cells],
+                pair_factor: Vec::new(),
                 scratch: std::sync::Mutex::new((vec![0.0; 2 * stencil.cells], vec![0.0; 8 * stencil.cells])),
                 stencil,
                 lambda: topo.elastic.iter().map(|e| e.lambda).collect(),
@@ -194,6 +202,7 @@ impl TotalLagrangian {
             }),
             use_lattice: true,
             lattice_exact: true,
+            pair_eta: Vec::new(),
         };
         op.rebuild(topo, PairActivity { intact: &vec![true; n], visible: None, lattice_exact: true }, None);
         op
@@ -201,7 +210,36 @@ impl TotalLagrangian {
 
     /// Whether [`Self::apply`] runs on the lattice form now.
     pub(super) fn lattice_in_use(&self) -> bool {
-        self.use_lattice && self.lattice_exact && self.lattice.is_some()
+        self.use_lattice && self.lattice.is_some()
+    }
+
+    /// The smallest eigenvalue of particle i's damage-weighted moment Σ η V ∇W ⊗ x over the
+    /// largest η of its pairs: what the detachment test read before it read the geometry.
+    #[cfg(test)]
+    pub(super) fn weighted_moment_over_max_eta(
+        &self,
+        topo: &Topology,
+        stiffness: &[f64],
+        visibility: &Visibility,
+        i: usize,
+    ) -> f64 {
+        let (mut m, mut eta_max) = ([0.0f64; 4], 0.0f64);
+        for p in topo.offsets[i]..topo.offsets[i + 1] {
+            let (g, x) = (self.pg[p], self.px[p]);
+            m[0] += g[0] as f64 * x[0] as f64;
+            m[1] += g[0] as f64 * x[1] as f64;
+            m[2] += g[1] as f64 * x[0] as f64;
+            m[3] += g[1] as f64 * x[1] as f64;
+            eta_max = eta_max.max(visibility.factor(p, i, topo.nbrs[p] as usize, stiffness));
+        }
+        let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
+        (0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt()) / eta_max
+    }
+
+    /// The lattice form's per-entry pair factors (empty before the visibility rule is set).
+    #[cfg(test)]
+    pub(super) fn lattice_pair_factors(&self) -> &[f64] {
+        self.lattice.as_ref().map_or(&[], |g| &g.pair_factor)
     }
 
     /// Sets the Lamé constants of particle i in the lattice form's arrays (after damage; the
@@ -233,11 +271,24 @@ impl TotalLagrangian {
                 }
             }
         }
+        // The lattice form's pair factors follow the visibility rule's η where it is set.
+        let factors = pairs.visible.is_some() && self.lattice.is_some();
+        if factors && self.pair_eta.is_empty() {
+            self.pair_eta = vec![0.0; topo.nbrs.len()];
+            touched.iter_mut().for_each(|t| *t = true);
+        }
         // Pair data of touched rows, written through per-row slices.
         let mut pg_rows = split_rows(&mut self.pg, &topo.offsets);
         let mut pw_rows = split_rows(&mut self.pw, &topo.offsets);
-        pg_rows.par_iter_mut().zip(pw_rows.par_iter_mut()).enumerate().filter(|(i, _)| touched[*i]).for_each(
-            |(i, (pg, pw))| {
+        let mut eta_rows = if factors { split_rows(&mut self.pair_eta, &topo.offsets) } else { Vec::new() };
+        eta_rows.resize_with(n, || &mut []);
+        pg_rows
+            .par_iter_mut()
+            .zip(pw_rows.par_iter_mut())
+            .zip(eta_rows.par_iter_mut())
+            .enumerate()
+            .filter(|(i, _)| touched[*i])
+            .for_each(|(i, ((pg, pw), etas))| {
                 for (k, p) in (topo.offsets[i]..topo.offsets[i + 1]).enumerate() {
                     let j = topo.nbrs[p] as usize;
                     let g = topo.grad_raw[p];
@@ -252,12 +303,18 @@ impl TotalLagrangian {
                         Some(eta) => {
                             pg[k] = [(eta * g[0]) as f32, (eta * g[1]) as f32];
                             pw[k] = (eta * topo.w[p] / r2) as f32;
+                            if let Some(e) = etas.get_mut(k) {
+                                *e = eta;
+                            }
                         }
                     }
                 }
-            },
-        );
-        drop((pg_rows, pw_rows));
+            });
+        drop((pg_rows, pw_rows, eta_rows));
+        if factors {
+            let grid = self.lattice.as_mut().expect("factors need the lattice");
+            grid.stencil.scatter_pair_values(topo, &self.pair_eta, &touched, &mut grid.pair_factor);
+        }
         // Per-particle correction matrices and hourglass factors of the touched particles.
         let rows: Vec<ParticleOperator> = (0..n)
             .into_par_iter()
@@ -266,7 +323,9 @@ impl TotalLagrangian {
             .map(|i| {
                 let range = topo.offsets[i]..topo.offsets[i + 1];
                 let (mut m, mut wsum, mut count) = ([0.0f64; 4], 0.0, 0);
-                let mut eta_max = 0.0f64;
+                // The moment of the pairs that carry anything, each at full weight: the
+                // geometry the gradient rests on, whatever the damage weights (§7.2).
+                let mut m_visible = [0.0f64; 4];
                 let mut gs = [0.0f64; 2];
                 let (mut wxx, mut wx) = ([0.0f64; 3], [0.0f64; 2]);
                 for p in range.clone() {
@@ -290,21 +349,33 @@ impl TotalLagrangian {
                     gs[0] += gx;
                     gs[1] += gy;
                     let eta = pairs.factor(p, i, topo.nbrs[p] as usize).unwrap_or(1.0);
+                    // (Rounded as `pg` is at η = 1, so that without damage this is `m` exactly.)
+                    let g1 = topo.grad_raw[p].map(|g| g as f32 as f64);
+                    m_visible[0] += g1[0] * xx;
+                    m_visible[1] += g1[0] * xy;
+                    m_visible[2] += g1[1] * xx;
+                    m_visible[3] += g1[1] * xy;
                     wsum += topo.volume * topo.w[p] * eta;
-                    eta_max = eta_max.max(eta);
                     count += 1;
                 }
                 let det = m[0] * m[3] - m[1] * m[2];
-                let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
-                let lambda_min = 0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt();
-                // The geometry tests on the moment of the strongest pairs' scale, so that a damaged
-                // particle whose pairs are all weakened alike keeps its gradient (η = 1 without
-                // damage, where this is the plain test).
-                let (lambda_scaled, det_scaled) = (lambda_min / eta_max, det / (eta_max * eta_max));
+                // A particle is detached when its visible pairs do not span the plane: too few,
+                // or their moment (≈ I on a full stencil, ≈ 0.5 I at a straight surface) nearly
+                // singular. The test is on the pairs' geometry, not on their damage weights η:
+                // every term of M = Σ η V ∇W ⊗ x is positive semi-definite, so M is invertible
+                // whenever the unweighted moment is. (It was on M / max η: then a surface
+                // particle whose inward pairs were weakened by damaged neighbours counted as
+                // cut off and was taken to crack through, dissipating G_f·dx — 92 % of the crack
+                // band's energy in D1 came from such releases, docs/model.md §7.2.)
+                let [v0, v1, v2, v3] = m_visible;
+                let det_visible = v0 * v3 - v1 * v2;
+                let (tr, off) = (v0 + v3, 0.5 * (v1 + v2));
+                let lambda_min = 0.5 * tr - (0.25 * tr * tr - (v0 * v3 - off * off)).max(0.0).sqrt();
                 if !intact[i]
                     || count < MIN_ACTIVE_PAIRS
-                    || lambda_scaled < MIN_MOMENT
-                    || det_scaled.abs() < SINGULAR_MOMENT
+                    || lambda_min < MIN_MOMENT
+                    || det_visible.abs() < SINGULAR_MOMENT
+                    || det == 0.0
                 {
                     return ParticleOperator::inactive(i);
                 }
@@ -347,7 +418,7 @@ impl TotalLagrangian {
 
     /// H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij as [Hxx, Hxy, Hyx, Hyy] (zero when inactive).
     #[inline]
-    fn gradient_of(&self, topo: &Topology, u: &[[f64; 2]], i: usize) -> [f64; 4] {
+    pub(super) fn gradient_of(&self, topo: &Topology, u: &[[f64; 2]], i: usize) -> [f64; 4] {
         let mut a = [0.0f64; 4];
         let ui = u[i];
         for p in topo.offsets[i]..topo.offsets[i + 1] {
@@ -382,7 +453,7 @@ impl TotalLagrangian {
     /// out = the `terms` of ∂Π/∂u at u (see [`Terms`]).
     pub(super) fn apply(&self, topo: &Topology, mat: &Materials, u: &[[f64; 2]], terms: Terms, out: &mut [[f64; 2]]) {
         let (shrinkage, elastic) = (terms.shrinkage(), terms.elastic());
-        match self.lattice.as_ref().filter(|_| self.use_lattice && self.lattice_exact) {
+        match self.lattice.as_ref().filter(|_| self.use_lattice) {
             Some(grid) => self.apply_lattice(grid, topo, mat, u, shrinkage, elastic, out),
             None => self.apply_pairs(topo, mat, u, shrinkage, elastic, out),
         }
@@ -457,9 +528,9 @@ impl TotalLagrangian {
     }
 
     /// [`Self::apply`] on the lattice (see [`super::lattice`]): the same sums, with the pair
-    /// geometry from the stencil and a pair's activity from the cell masks, swept row by row
-    /// of the grid. A failed or empty neighbour cell has mask 0, c = 0 and (H, T L) = 0, so only
-    /// the terms that carry u_j or c_k need the mask.
+    /// geometry from the stencil and a pair's activity from the cell masks (or, once the crack
+    /// band damages a particle, from its per-entry factors η), swept row by row of the grid. A
+    /// failed or empty neighbour cell has mask 0, c = 0 and (H, T L) = 0.
     #[allow(clippy::too_many_arguments)]
     fn apply_lattice(
         &self,
@@ -473,6 +544,12 @@ impl TotalLagrangian {
     ) {
         let st = &grid.stencil;
         let w = st.width;
+        // The masks while they hold every pair's activity, else the crack band's factors.
+        let factors = if self.lattice_exact {
+            lattice::PairFactors::Mask(&grid.mask)
+        } else {
+            lattice::PairFactors::PerEntry(&grid.pair_factor)
+        };
         let mut guard = grid.scratch.lock().expect("not poisoned");
         let (disp, per) = &mut *guard;
         disp.par_chunks_mut(2 * w).zip(&st.rows).for_each(|(block, row)| {
@@ -498,7 +575,7 @@ impl TotalLagrangian {
             st.vectorised(
                 #[inline(always)]
                 move || {
-                    lattice::pair_sums_row(st, r, disp, &grid.mask, sums);
+                    lattice::pair_sums_row(st, r, disp, factors, sums);
                     let span = row.first..row.first + l;
                     let c = &grid.c_hg[lattice::at(st, 1, r, 0, [0, 0])..][..l];
                     let [l0, l1, l2, l3] = self.l.each_ref().map(|v| &v[span.clone()]);
@@ -540,7 +617,7 @@ impl TotalLagrangian {
             sums.resize(4 * l, 0.0);
             st.vectorised(#[inline(always)]
             move || {
-                lattice::force_sums_row(st, r, per, disp, &grid.c_hg, &grid.mask, sums);
+                lattice::force_sums_row(st, r, per, disp, &grid.c_hg, factors, sums);
                 let span = row.first..row.first + l;
                 let own = |fields: usize, f: usize| lattice::at(st, fields, r, f, [0, 0]);
                 let (m, ck) = (&grid.mask[own(1, 0)..][..l], &grid.c_hg[own(1, 0)..][..l]);
