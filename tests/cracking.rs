@@ -1,4 +1,6 @@
-//! docs/model.md §7, seed §4.3 and §5.1: cracking in D1 at the default resolution, checked step by step.
+//! docs/model.md §7, seed §4.3 and §5.1: cracking in D1 at the default resolution under the
+//! default fracture law (the crack band), checked step by step; and D1's crack metrics at
+//! dx = 1 mm held to their seed bands under both laws.
 
 mod common;
 
@@ -12,19 +14,19 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
     let mut sim = Simulation::new(common::config("D1", &[])).unwrap();
     assert_eq!(sim.particles().n_real, 31_417);
     let n = sim.particles().n_real;
-    let mut was_failed = vec![false; n];
+    // A crack is the damaged set (under the seed's law, its failed particles).
+    let mut stiffness = vec![1.0f64; n];
     let mut previous_tree = 0.0f64;
     let mut previous_cracks: Vec<Vec<u32>> = Vec::new();
     let mut merges = 0;
     while sim.step().unwrap().is_some() {
         let phases = sim.phases().to_vec();
-        let intact = sim.mechanics().unwrap().intact().to_vec();
+        let now = sim.mechanics().unwrap().stiffness().to_vec();
         for i in 0..n {
-            let failed = !intact[i];
-            assert!(!was_failed[i] || failed, "particle {i} healed at step {}", sim.step_count());
-            assert!(!(failed && phases[i] == Phase::Aggregate), "aggregate particle {i} failed");
-            was_failed[i] = failed;
+            assert!(now[i] <= stiffness[i], "particle {i} healed at step {}", sim.step_count());
+            assert!(!(now[i] < 1.0 && phases[i] == Phase::Aggregate), "aggregate particle {i} was damaged");
         }
+        stiffness = now;
         let analysis = sim.cracks().unwrap().clone();
         // The spanning tree of a growing set never shortens; the skeleton may, where a crack
         // thickens or two run together into one.
@@ -56,12 +58,13 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
     let p = sim.particles().clone();
     let phases = sim.phases().to_vec();
     let analysis = sim.cracks().unwrap().clone();
-    let failed: Vec<usize> = (0..n).filter(|&i| was_failed[i]).collect();
+    let failed: Vec<usize> = (0..n).filter(|&i| stiffness[i] < 1.0).collect();
     let near_surface = failed.iter().filter(|&&i| p.radius_of(i) > 0.8 * p.radius).count();
     let dominant: Vec<_> = analysis.cracks.iter().filter(|c| c.dominant).collect();
     println!(
-        "D1: {} failed ({} mortar, {} ITZ), {} cracks ≥ 1 mm, skeleton {:.1} mm (spanning tree {:.1} mm), longest {:.1} mm, \
-         {} dominant ({} touch an ITZ), {:.0} % of failures in the outer 10 mm (36 % of the area), {} merges",
+        "D1: {} damaged ({} mortar, {} ITZ), {} cracks ≥ 1 mm, skeleton {:.1} mm (spanning tree {:.1} mm), longest {:.1} mm, \
+         {} dominant ({} touch an ITZ), {:.0} % of the damage in the outer 10 mm (36 % of the area), {} merges, \
+         {:.4} J/m dissipated",
         failed.len(),
         analysis.failed_by_phase[Phase::Mortar.index()],
         analysis.failed_by_phase[Phase::Itz.index()],
@@ -72,14 +75,15 @@ fn d1_cracks_grow_from_the_surface_and_around_aggregates() {
         dominant.len(),
         dominant.iter().filter(|c| c.touches_itz).count(),
         100.0 * near_surface as f64 / failed.len() as f64,
-        merges
+        merges,
+        sim.dissipated_energy_j_per_m().unwrap()
     );
     assert!(analysis.count > 0, "no cracks formed");
     assert!(analysis.cracks.iter().any(|c| c.reaches_surface), "no crack reaches the surface");
     assert_eq!(analysis.failed_by_phase[Phase::Aggregate.index()], 0);
-    assert!(phases.iter().zip(&was_failed).all(|(ph, f)| !f || *ph != Phase::Aggregate));
-    // Seed §5.1: most failures near the surface; dominant cracks connect to aggregates.
-    assert!(near_surface * 2 > failed.len(), "only {near_surface} of {} failures near the surface", failed.len());
+    assert!(phases.iter().zip(&stiffness).all(|(ph, s)| *s == 1.0 || *ph != Phase::Aggregate));
+    // Seed §5.1: most damage near the surface; dominant cracks connect to aggregates.
+    assert!(near_surface * 2 > failed.len(), "only {near_surface} of {} damaged near the surface", failed.len());
     assert!(dominant.iter().any(|c| c.touches_itz), "no dominant crack touches an ITZ");
 }
 
@@ -98,35 +102,54 @@ impl Band {
     }
 }
 
-/// D1's crack metrics at dx = 1 mm stay within the spread the random structure gives them.
-/// The bands were measured once over seeds 1–6 (`workbench --preset D1 --set geometry.dx_mm=1
-/// --set seed=K --summary …`, the final step of each): failed fraction 0.1277 ± 0.0122, cracks
-/// 51.7 ± 6.1, skeleton length 917 ± 84 mm, dominant 9.67 ± 1.03. Re-measured when cracks came
-/// to be counted, measured and called dominant by their skeleton instead of their spanning tree
-/// (before: cracks 53.3 ± 6.8, 991 ± 96 mm of spanning tree, dominant 10.5 ± 1.5), and before
-/// that when a crack came to count from 1 mm instead of 2 dx and the ITZ became 0.5 mm thick.
-/// A change of the fracture model will move them (issue 13): re-measure the bands then, keep
-/// the mechanism.
+/// D1's crack metrics at dx = 1 mm stay within the spread the random structure gives them,
+/// under the default crack band. The bands were measured once over seeds 1–6 (`workbench
+/// --preset D1 --set geometry.dx_mm=1 --set seed=K --summary …`, the final step of each, on the
+/// commit that judged detachment by the visible pairs' geometry): damaged fraction
+/// 0.1117 ± 0.0097, dissipated 0.0401 ± 0.0045 J/m, cracks 48.5 ± 7.3, skeleton length
+/// 825 ± 61 mm, dominant 13.3 ± 2.9. A change of the fracture model will move them: re-measure
+/// the bands then, keep the mechanism.
 #[test]
 fn d1_crack_metrics_at_1_mm_stay_in_their_seed_bands() {
-    check_d1_bands_at_1_mm(&[]);
+    check_crack_band_d1_at_1_mm(&[]);
 }
 
 /// docs/model.md §1, §7.6: the lattice turned by 30° against the scene (the aggregates and the
 /// disk where they were) gives crack metrics within the spread of the random structure at 0°.
 #[test]
 fn d1_on_a_lattice_turned_by_30_degrees_stays_in_the_seed_bands() {
-    check_d1_bands_at_1_mm(&["geometry.lattice_angle_deg=30"]);
+    check_crack_band_d1_at_1_mm(&["geometry.lattice_angle_deg=30"]);
 }
 
-fn check_d1_bands_at_1_mm(sets: &[&str]) {
+/// The seed's strength law at dx = 1 mm, seeds 1–6 as above: failed fraction 0.1277 ± 0.0122,
+/// cracks 51.7 ± 6.1, skeleton length 917 ± 84 mm, dominant 9.67 ± 1.03 (measured when cracks
+/// came to be counted by their skeleton; by their spanning tree they were 53.3 ± 6.8 cracks,
+/// 991 ± 96 mm, 10.5 ± 1.5 dominant).
+#[test]
+fn the_seeds_law_in_d1_at_1_mm_stays_in_its_seed_bands() {
+    let m = d1_at_1_mm(&["cracks.model=\"strength\""]);
+    Band { name: "failed fraction", mean: 0.127661, sd: 0.012215 }.check(m.failed_fraction.unwrap());
+    Band { name: "crack count", mean: 51.6667, sd: 6.08824 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 917.044, sd: 84.4346 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 9.66667, sd: 1.03280 }.check(m.dominant_cracks.unwrap() as f64);
+}
+
+fn d1_at_1_mm(sets: &[&str]) -> workbench::solver::StepMetrics {
     let sets: Vec<&str> = ["geometry.dx_mm=1"].into_iter().chain(sets.iter().copied()).collect();
     let mut sim = Simulation::new(common::config("D1", &sets)).unwrap();
     while sim.step().unwrap().is_some() {}
     let m = sim.metrics();
     println!("{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}", m.lattice_axis_share);
-    Band { name: "failed fraction", mean: 0.127661, sd: 0.012215 }.check(m.failed_fraction.unwrap());
-    Band { name: "crack count", mean: 51.6667, sd: 6.08824 }.check(m.crack_count.unwrap() as f64);
-    Band { name: "crack length (mm)", mean: 917.044, sd: 84.4346 }.check(m.crack_length_mm.unwrap());
-    Band { name: "dominant cracks", mean: 9.66667, sd: 1.03280 }.check(m.dominant_cracks.unwrap() as f64);
+    m
+}
+
+fn check_crack_band_d1_at_1_mm(sets: &[&str]) {
+    let m = d1_at_1_mm(sets);
+    assert_eq!(m.cracked_fraction, Some(0.0), "drying cracks nothing through in D1");
+    Band { name: "damaged fraction", mean: 0.111685, sd: 0.00968683 }.check(m.damaged_fraction.unwrap());
+    Band { name: "dissipated energy (J/m)", mean: 0.0401475, sd: 0.00448582 }
+        .check(m.dissipated_energy_j_per_m.unwrap());
+    Band { name: "crack count", mean: 48.5, sd: 7.34166 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 825.109, sd: 61.363 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 13.3333, sd: 2.87518 }.check(m.dominant_cracks.unwrap() as f64);
 }

@@ -49,7 +49,7 @@ fn cracking_checks_failure_after_every_equilibrium() {
     let c = sim.counts();
     assert!(c.failure_checks >= c.mechanics_solves, "{c:?}");
     let m = sim.metrics();
-    assert!(m.crack_count.is_some() && m.failed_fraction.unwrap() > 0.0);
+    assert!(m.crack_count.is_some() && m.damaged_fraction.unwrap() > 0.0);
 }
 
 /// The mechanics is re-solved only when the shrinkage strain moved by more than its tolerance.

@@ -184,6 +184,10 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
     assert!(err.to_string().contains("\"strength\", \"crack_band\""), "{err}");
     let err = load_with(&["cracks.model=\"crack_band\"", "mechanics.solver=\"dynamic_relaxation\""]).unwrap_err();
     assert!(err.to_string().contains("cracks.model") && err.to_string().contains("total_lagrangian_cg"), "{err}");
+    // The crack band is the default: the seed's solver alone asks for the seed's law, by name.
+    let err = load_with(&["mechanics.solver=\"dynamic_relaxation\""]).unwrap_err();
+    assert!(err.to_string().contains("cracks.model") && err.to_string().contains("\"strength\""), "{err}");
+    assert!(load_with(&["mechanics.solver=\"dynamic_relaxation\"", "cracks.model=\"strength\""]).is_ok());
     let strip = |sets: &[&str]| load_preset_with("strip", sets);
     let err = strip(&["strip.width_mm=10.3"]).unwrap_err();
     assert!(err.to_string().contains("strip.width_mm") && err.to_string().contains("whole number"), "{err}");

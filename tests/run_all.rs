@@ -70,6 +70,6 @@ fn parallel_jobs_give_the_same_results() {
         assert!(a.as_array().is_some_and(|s| s.len() > 2), "{a}");
         assert_eq!(a, b, "the same scheme gave different steps with --jobs 2");
     }
-    let failed = one[1].as_array().unwrap().last().unwrap()["failed_fraction"].as_f64().unwrap();
-    assert!(failed > 0.0, "C4 cracks within 3 days at this resolution, so the comparison covers failure rounds");
+    let damaged = one[1].as_array().unwrap().last().unwrap()["damaged_fraction"].as_f64().unwrap();
+    assert!(damaged > 0.0, "C4 cracks within 3 days at this resolution, so the comparison covers failure rounds");
 }

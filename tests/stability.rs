@@ -14,6 +14,10 @@ use workbench::solver::Simulation;
 
 const COARSE: &str = "geometry.dx_mm=1";
 
+/// The seed's fracture law: the figures of the README's first hard-case table were measured
+/// under it (the crack band's cases are a test of their own below).
+const SEED_LAW: &str = "cracks.model=\"strength\"";
+
 /// What a hard case did, as the README's table gives it (measured with `cargo test --release
 /// --test stability -- --nocapture`): equilibria, failed particles, largest displacement.
 /// Held within a factor of two of those figures, so that a change of the mechanics shows here
@@ -32,8 +36,9 @@ fn holds(c: &common::RunChecks, equilibria: u64, failed: usize, displacement_um:
 }
 
 fn hard(preset: &str, sets: &[&str]) -> common::RunChecks {
+    let sets: Vec<&str> = [SEED_LAW].into_iter().chain(sets.iter().copied()).collect();
     let label = format!("{preset} {}", sets.join(" "));
-    common::run_checked(common::config(preset, sets), &label, false, 0.0).1
+    common::run_checked(common::config(preset, &sets), &label, false, 0.0).1
 }
 
 #[test]
@@ -104,8 +109,13 @@ fn the_cracking_hard_cases_under_the_crack_band() {
 #[test]
 fn fast_diffusion_explicit_at_0_9_of_the_bound() {
     // Unset `numerics.dt_s` with the explicit integrator means 0.9 of the stability bound.
-    let sets =
-        ["geometry.dx_mm=2", "drying.dh_m2_per_s=1e-8", "numerics.integrator=explicit_euler", "drying.t_end_days=3"];
+    let sets = [
+        "geometry.dx_mm=2",
+        "drying.dh_m2_per_s=1e-8",
+        "numerics.integrator=explicit_euler",
+        "drying.t_end_days=3",
+        SEED_LAW,
+    ];
     let config = common::config("baseline", &sets);
     let mut probe = Simulation::new(config.clone()).unwrap();
     let bound = probe.explicit_bound_s().unwrap();
@@ -218,7 +228,7 @@ fn a_third_of_the_disk_failed() {
 fn seeds_formulation_on_large_aggregates() {
     let label = "B4 dynamic relaxation";
     let c = common::run_checked(
-        common::config("B4", &["geometry.dx_mm=2", "mechanics.solver=dynamic_relaxation"]),
+        common::config("B4", &["geometry.dx_mm=2", "mechanics.solver=dynamic_relaxation", SEED_LAW]),
         label,
         true,
         0.0,

@@ -232,8 +232,12 @@ pub fn sweep(quick: bool) -> Vec<(Problem, &'static str, Vec<String>)> {
     }
     v.push((Stress, "h/dx", sets(&[at, "mechanics.tolerance=1e-8", "geometry.h_over_dx=2.0"])));
     v.push((Stress, "solver", sets(&[at, "mechanics.tolerance=1e-8", "mechanics.coarse_blocks=0"])));
-    v.push((Stress, "solver", sets(&["geometry.dx_mm=2", "mechanics.solver=\"dynamic_relaxation\""])));
-    v.push((Stress, "solver", sets(&[at, "mechanics.solver=\"dynamic_relaxation\""])));
+    v.push((
+        Stress,
+        "solver",
+        sets(&["geometry.dx_mm=2", "mechanics.solver=\"dynamic_relaxation\"", "cracks.model=\"strength\""]),
+    ));
+    v.push((Stress, "solver", sets(&[at, "mechanics.solver=\"dynamic_relaxation\"", "cracks.model=\"strength\""])));
     v
 }
 

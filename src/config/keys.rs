@@ -133,7 +133,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("mechanics.artificial_stress", real(0.0, 1.0, false, false), "artificial stress ε (dynamic_relaxation)"),
     key("mechanics.artificial_stress_exponent", Range::Integer { min: 1, max: 16 }, "artificial stress exponent n (dynamic_relaxation)"),
     // Failure and cracks (docs/model.md §7).
-    key("cracks.model", Range::OneOf(variant_names::<CrackModel>), "fracture law: the seed's strength or the crack band (docs/model.md §7)"),
+    key("cracks.model", Range::OneOf(variant_names::<CrackModel>), "fracture law: the crack band (default) or the seed's strength (docs/model.md §7)"),
     key("cracks.teeth", Range::Integer { min: 2, max: 1000 }, "teeth of the crack band’s saw-tooth softening (one tooth cannot hold G_f)"),
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),

@@ -352,10 +352,11 @@ pub struct Cracks {
 
 impl Default for Cracks {
     fn default() -> Self {
-        // The seed's strength model stays the default until the crack band's convergence
-        // table is measured (docs/model.md §7); ten teeth per softening law.
+        // The crack band (issue 13): its dissipated energy changes far less with dx than the
+        // seed's law's (README, "What accuracy costs"; docs/model.md §7); ten teeth per
+        // softening law.
         Cracks {
-            model: CrackModel::Strength,
+            model: CrackModel::CrackBand,
             teeth: 10,
             failure_band: 0.05,
             max_rounds: 2_000,

@@ -189,7 +189,7 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
     if scene.cracks.model == CrackModel::CrackBand && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
         return invalid(
             "cracks.model",
-            "\"crack_band\" needs mechanics.solver = \"total_lagrangian_cg\" (its damaged pairs are defined for that operator; allowed with \"dynamic_relaxation\": \"strength\")".into(),
+            "= \"crack_band\" (the default) needs mechanics.solver = \"total_lagrangian_cg\" (its damaged pairs are defined for that operator); with mechanics.solver = \"dynamic_relaxation\" set cracks.model = \"strength\" (allowed there: \"strength\")".into(),
         );
     }
     let n = &scene.numerics;
