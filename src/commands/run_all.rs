@@ -134,9 +134,10 @@ fn run_one(request: &BatchRequest, preset: &Preset, stop: &dyn Fn() -> bool) -> 
 fn progress_line(n: usize, of: usize, name: &str, outcome: &RunOutcome) -> String {
     let m = &outcome.final_metrics;
     format!(
-        "[{n:>2}/{of}] {name:<3} {:>6.1} s  failed {:>5.2} %  {:>3} cracks  {:>6.0} mm  {:>2} dominant{}",
+        "[{n:>2}/{of}] {name:<3} {:>6.1} s  damaged {:>5.2} %  {:.3} J/m  {:>3} cracks  {:>6.0} mm  {:>2} dominant{}",
         outcome.timing.total.as_secs_f64(),
-        m.failed_fraction.unwrap_or(0.0) * 100.0,
+        m.damaged_fraction.unwrap_or(0.0) * 100.0,
+        m.dissipated_energy_j_per_m.unwrap_or(0.0),
         m.crack_count.unwrap_or(0),
         m.crack_length_mm.unwrap_or(0.0),
         m.dominant_cracks.unwrap_or(0),
@@ -154,17 +155,19 @@ fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64, j
     // The runs share the cores, so a run's start-to-end time depends on what ran beside it;
     // its equilibria and CG iterations are the cost that does not.
     md.push_str(
-        "| scheme | varies | particles failed (%) | cracks | crack length (mm) | dominant | steps | equilibria \
-         | CG iterations | start to end (s) |\n",
+        "| scheme | varies | damaged (%) | cracked through (%) | dissipated (J/m) | cracks | crack length (mm) | dominant \
+         | steps | equilibria | CG iterations | start to end (s) |\n",
     );
-    md.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    md.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (name, o) in results {
         let description = presets.iter().find(|p| &p.name == name).map(|p| p.description()).unwrap_or("");
         let m = &o.final_metrics;
         let _ = writeln!(
             md,
-            "| {name} | {description} | {:.2} | {} | {:.0} | {} | {} | {} | {} | {:.1} |",
-            m.failed_fraction.unwrap_or(0.0) * 100.0,
+            "| {name} | {description} | {:.2} | {:.2} | {:.4} | {} | {:.0} | {} | {} | {} | {} | {:.1} |",
+            m.damaged_fraction.unwrap_or(0.0) * 100.0,
+            m.cracked_fraction.unwrap_or(0.0) * 100.0,
+            m.dissipated_energy_j_per_m.unwrap_or(0.0),
             m.crack_count.unwrap_or(0),
             m.crack_length_mm.unwrap_or(0.0),
             m.dominant_cracks.unwrap_or(0),
