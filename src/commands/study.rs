@@ -533,22 +533,22 @@ const CRACK_METRICS: [Metric; 13] = [
     ("wall time (s)", |r| r.wall_s),
 ];
 
-pub fn crack_spreads(runs: &[CrackRun]) -> Vec<MetricSpread> {
-    let mut models: Vec<&str> = Vec::new();
-    for r in runs {
-        if !models.contains(&r.model.as_str()) {
-            models.push(&r.model);
+/// The distinct values of `items`, in the order they first appear (the order the runs ran).
+fn first_seen<T: PartialEq>(items: impl IntoIterator<Item = T>) -> Vec<T> {
+    let mut out = Vec::new();
+    for item in items {
+        if !out.contains(&item) {
+            out.push(item);
         }
     }
+    out
+}
+
+pub fn crack_spreads(runs: &[CrackRun]) -> Vec<MetricSpread> {
     let mut out = Vec::new();
-    for model in models {
+    for model in first_seen(runs.iter().map(|r| r.model.as_str())) {
         let of_model: Vec<&CrackRun> = runs.iter().filter(|r| r.model == model).collect();
-        let mut dxs: Vec<f64> = Vec::new();
-        for r in &of_model {
-            if !dxs.contains(&r.dx_mm) {
-                dxs.push(r.dx_mm);
-            }
-        }
+        let dxs = first_seen(of_model.iter().map(|r| r.dx_mm));
         for (name, f) in CRACK_METRICS {
             let by_dx: Vec<(f64, usize, f64, f64)> = dxs
                 .iter()
@@ -648,13 +648,7 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
     }
     let _ = writeln!(md, "\n## Crack metrics: resolution against random structure (`{}`)\n", result.crack_scene);
     let spreads = crack_spreads(&result.cracks);
-    let mut models: Vec<&str> = Vec::new();
-    for sp in &spreads {
-        if !models.contains(&sp.model.as_str()) {
-            models.push(&sp.model);
-        }
-    }
-    for model in models {
+    for model in first_seen(spreads.iter().map(|sp| sp.model.as_str())) {
         let rows: Vec<&MetricSpread> = spreads.iter().filter(|sp| sp.model == model).collect();
         let _ = writeln!(md, "### `cracks.model = \"{model}\"`\n");
         let _ = write!(md, "| metric |");

@@ -232,8 +232,7 @@ impl TotalLagrangian {
             m[3] += g[1] as f64 * x[1] as f64;
             eta_max = eta_max.max(visibility.factor(p, i, topo.nbrs[p] as usize, stiffness));
         }
-        let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
-        (0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt()) / eta_max
+        smallest_eigenvalue(m) / eta_max
     }
 
     /// The lattice form's per-entry pair factors (empty before the visibility rule is set).
@@ -367,10 +366,8 @@ impl TotalLagrangian {
                 // particle whose inward pairs were weakened by damaged neighbours counted as
                 // cut off and was taken to crack through, dissipating G_f·dx — 92 % of the crack
                 // band's energy in D1 came from such releases, docs/model.md §7.2.)
-                let [v0, v1, v2, v3] = m_visible;
-                let det_visible = v0 * v3 - v1 * v2;
-                let (tr, off) = (v0 + v3, 0.5 * (v1 + v2));
-                let lambda_min = 0.5 * tr - (0.25 * tr * tr - (v0 * v3 - off * off)).max(0.0).sqrt();
+                let det_visible = m_visible[0] * m_visible[3] - m_visible[1] * m_visible[2];
+                let lambda_min = smallest_eigenvalue(m_visible);
                 if !intact[i]
                     || count < MIN_ACTIVE_PAIRS
                     || lambda_min < MIN_MOMENT
@@ -824,6 +821,13 @@ fn stress_terms_row(
         t2[k] = tyx * l0[k] + tyy * l2[k];
         t3[k] = tyx * l1[k] + tyy * l3[k];
     }
+}
+
+/// The smallest eigenvalue of the symmetric part of a 2×2 matrix [xx, xy, yx, yy].
+#[inline]
+fn smallest_eigenvalue(m: [f64; 4]) -> f64 {
+    let (tr, off) = (m[0] + m[3], 0.5 * (m[1] + m[2]));
+    0.5 * tr - (0.25 * tr * tr - (m[0] * m[3] - off * off)).max(0.0).sqrt()
 }
 
 /// Plane-strain stress of particle i from its displacement gradient H (docs/model.md §5):
