@@ -105,10 +105,11 @@ impl Band {
 /// D1's crack metrics at dx = 1 mm stay within the spread the random structure gives them,
 /// under the default crack band. The bands were measured once over seeds 1–6 (`workbench
 /// --preset D1 --set geometry.dx_mm=1 --set seed=K --summary …`, the final step of each, on the
-/// commit that judged detachment by the visible pairs' geometry): damaged fraction
-/// 0.1117 ± 0.0097, dissipated 0.0401 ± 0.0045 J/m, cracks 48.5 ± 7.3, skeleton length
-/// 825 ± 61 mm, dominant 13.3 ± 2.9. A change of the fracture model will move them: re-measure
-/// the bands then, keep the mechanism.
+/// commit that read the stress next to an interface from its own side): damaged fraction
+/// 0.0874 ± 0.0041, dissipated 0.0403 ± 0.0051 J/m, cracks 63.5 ± 10.4, skeleton length
+/// 563 ± 20 mm, dominant 11.7 ± 3.1 (read over the whole kernel they were 0.1117 ± 0.0097,
+/// 0.0401 ± 0.0045 J/m, 48.5 ± 7.3, 825 ± 61 mm, 13.3 ± 2.9). A change of the fracture model
+/// will move them: re-measure the bands then, keep the mechanism.
 #[test]
 fn d1_crack_metrics_at_1_mm_stay_in_their_seed_bands() {
     check_crack_band_d1_at_1_mm(&[]);
@@ -121,17 +122,16 @@ fn d1_on_a_lattice_turned_by_30_degrees_stays_in_the_seed_bands() {
     check_crack_band_d1_at_1_mm(&["geometry.lattice_angle_deg=30"]);
 }
 
-/// The seed's strength law at dx = 1 mm, seeds 1–6 as above: failed fraction 0.1277 ± 0.0122,
-/// cracks 51.7 ± 6.1, skeleton length 917 ± 84 mm, dominant 9.67 ± 1.03 (measured when cracks
-/// came to be counted by their skeleton; by their spanning tree they were 53.3 ± 6.8 cracks,
-/// 991 ± 96 mm, 10.5 ± 1.5 dominant).
+/// The seed's strength law at dx = 1 mm, seeds 1–6 as above: failed fraction 0.0992 ± 0.0075,
+/// cracks 86.7 ± 8.8, skeleton length 537 ± 37 mm, dominant 16.7 ± 1.5 (with the stress read
+/// over the whole kernel: 0.1277 ± 0.0122, 51.7 ± 6.1 cracks, 917 ± 84 mm, 9.67 ± 1.03).
 #[test]
 fn the_seeds_law_in_d1_at_1_mm_stays_in_its_seed_bands() {
     let m = d1_at_1_mm(&["cracks.model=\"strength\""]);
-    Band { name: "failed fraction", mean: 0.127661, sd: 0.012215 }.check(m.failed_fraction.unwrap());
-    Band { name: "crack count", mean: 51.6667, sd: 6.08824 }.check(m.crack_count.unwrap() as f64);
-    Band { name: "crack length (mm)", mean: 917.044, sd: 84.4346 }.check(m.crack_length_mm.unwrap());
-    Band { name: "dominant cracks", mean: 9.66667, sd: 1.03280 }.check(m.dominant_cracks.unwrap() as f64);
+    Band { name: "failed fraction", mean: 0.0991927, sd: 0.00745253 }.check(m.failed_fraction.unwrap());
+    Band { name: "crack count", mean: 86.6667, sd: 8.80152 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 536.878, sd: 37.1863 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 16.6667, sd: 1.50555 }.check(m.dominant_cracks.unwrap() as f64);
 }
 
 fn d1_at_1_mm(sets: &[&str]) -> workbench::solver::StepMetrics {
@@ -146,10 +146,10 @@ fn d1_at_1_mm(sets: &[&str]) -> workbench::solver::StepMetrics {
 fn check_crack_band_d1_at_1_mm(sets: &[&str]) {
     let m = d1_at_1_mm(sets);
     assert_eq!(m.cracked_fraction, Some(0.0), "drying cracks nothing through in D1");
-    Band { name: "damaged fraction", mean: 0.111685, sd: 0.00968683 }.check(m.damaged_fraction.unwrap());
-    Band { name: "dissipated energy (J/m)", mean: 0.0401475, sd: 0.00448582 }
+    Band { name: "damaged fraction", mean: 0.0874442, sd: 0.0040989 }.check(m.damaged_fraction.unwrap());
+    Band { name: "dissipated energy (J/m)", mean: 0.0403099, sd: 0.00512118 }
         .check(m.dissipated_energy_j_per_m.unwrap());
-    Band { name: "crack count", mean: 48.5, sd: 7.34166 }.check(m.crack_count.unwrap() as f64);
-    Band { name: "crack length (mm)", mean: 825.109, sd: 61.363 }.check(m.crack_length_mm.unwrap());
-    Band { name: "dominant cracks", mean: 13.3333, sd: 2.87518 }.check(m.dominant_cracks.unwrap() as f64);
+    Band { name: "crack count", mean: 63.5, sd: 10.4451 }.check(m.crack_count.unwrap() as f64);
+    Band { name: "crack length (mm)", mean: 563.11, sd: 20.4013 }.check(m.crack_length_mm.unwrap());
+    Band { name: "dominant cracks", mean: 11.6667, sd: 3.07679 }.check(m.dominant_cracks.unwrap() as f64);
 }

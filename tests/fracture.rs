@@ -8,7 +8,8 @@
 //!   G_f × W (within 5 %), whatever dx is, and the strip carries (almost) nothing.
 //! - The stress–shrinkage curves after the peak agree between dx = 1, 0.5 and 0.25 mm.
 //!
-//! And the restrained ring against its elastic solution, with its known limit at the core.
+//! And the restrained ring against its elastic solution (its first crack early by the staircase
+//! of the core's digitised surface), and its through-crack count at two spacings.
 
 mod common;
 
@@ -186,15 +187,23 @@ fn restrained_ring_against_its_elastic_solution() {
         sel.iter().sum::<f64>() / sel.len() as f64
     };
     let (inner, annulus) = (mean(a, a + 1e-3), mean(a + 2e-3, b - 2e-3));
-    println!("σ_θ / exact: inner mortar row {inner:.4}, annulus 2 mm off both faces {annulus:.4}");
+    let row: Vec<f64> = mortar.iter().filter(|&&i| p.radius_of(i) < a + 1e-3).map(|&i| ratio(i)).collect();
+    let (lowest, highest) = row.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+    println!(
+        "σ_θ / exact: inner mortar row {inner:.4} (particles {lowest:.3} to {highest:.3}), annulus 2 mm off both \
+         faces {annulus:.4}"
+    );
     assert!(
         (annulus - 1.0).abs() < 0.03,
         "annulus hoop stress {:.2} % off the elastic solution",
         100.0 * (annulus - 1.0)
     );
-    // Known limit (docs/model.md §7.5): the mortar row against the 7× stiffer core is
-    // over-stressed by 23 % (the kernel reaches into the core); bounded so it cannot grow unseen.
-    assert!(inner > 1.0 && inner < 1.30, "inner row at {inner:.3} of the elastic hoop stress");
+    // The row against the 7× stiffer core reads its strain from the mortar side (docs/model.md
+    // §6): within 2 % of the elastic solution on average (read over the whole kernel, 23 % over).
+    assert!((inner - 1.0).abs() < 0.02, "inner row at {inner:.4} of the elastic hoop stress");
+    // Particle by particle it scatters by the staircase of the core's digitised surface, which
+    // bulges where the lattice's rows meet the circle; bounded so that it cannot grow unseen.
+    assert!(highest < 1.2 && lowest > 0.85, "inner row from {lowest:.3} to {highest:.3} of the exact");
 
     // The uniform drop over a day, with cracking: the first crack comes early by that overshoot.
     let mut sim = Simulation::new(elastic(&["drying.t_end_days=1", "numerics.dt_max_s=60"])).unwrap();
@@ -211,8 +220,28 @@ fn restrained_ring_against_its_elastic_solution() {
         "first crack at Δh = {first:.4}; elastic solution {dh_first_crack:.4} ({:+.1} %)",
         100.0 * (first / dh_first_crack - 1.0)
     );
+    // It starts where the staircase bulges most (docs/model.md §7.5): early by that particle's
+    // excess over the row's mean, not by the kernel's mixing across the interface.
     assert!(
-        first < dh_first_crack && first > 0.72 * dh_first_crack,
+        first < dh_first_crack && first > 0.9 * dh_first_crack,
         "first crack at {first:.4} against {dh_first_crack:.4}"
     );
+}
+
+/// The ring of `presets/ring.toml` drying from its outer surface for 28 days shows the same
+/// number of through-cracks (skeleton runs across the mid-annulus, docs/model.md §7.5) at
+/// dx = 1 and 0.5 mm.
+#[test]
+fn the_ring_shows_the_same_through_cracks_at_1_and_0_5_mm() {
+    let through_cracks = |dx_mm: f64| {
+        let set = format!("geometry.dx_mm={dx_mm}");
+        let mut sim = Simulation::new(common::config("ring", &[&set])).unwrap();
+        while sim.step().unwrap().is_some() {}
+        assert!(sim.warnings().is_empty(), "{:?}", sim.warnings());
+        sim.crack_shape().unwrap().crossing_cracks.expect("a ring counts its through-cracks")
+    };
+    let (coarse, fine) = (through_cracks(1.0), through_cracks(0.5));
+    println!("ring through-cracks: {coarse} at dx = 1 mm, {fine} at dx = 0.5 mm");
+    assert!(coarse > 0, "the ring does not crack through its annulus");
+    assert_eq!(coarse, fine, "through-cracks at dx = 1 and 0.5 mm");
 }

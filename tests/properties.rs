@@ -23,7 +23,7 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
         (-10.0f64..-8.0, -5.0f64..-3.0, 0.5f64..4.0),
         numerics,
         prop_oneof![3 => Just("total_lagrangian_cg"), 1 => Just("dynamic_relaxation")],
-        prop_oneof![Just("strength"), Just("crack_band")],
+        (prop_oneof![Just("strength"), Just("crack_band")], prop_oneof![Just("own_side"), Just("kernel")]),
     )
         .prop_map(
             |(
@@ -32,7 +32,7 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
                 (log_dh, log_alpha, days),
                 (op, boundary, integrator),
                 solver,
-                model,
+                (model, interface_strain),
             )| {
                 // The crack band is defined for the total-Lagrangian operator only.
                 let model = if solver == "dynamic_relaxation" { "strength" } else { model };
@@ -60,6 +60,7 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
                     format!("numerics.integrator=\"{integrator}\""),
                     format!("mechanics.solver=\"{solver}\""),
                     format!("cracks.model=\"{model}\""),
+                    format!("mechanics.interface_strain=\"{interface_strain}\""),
                 ]
             },
         )

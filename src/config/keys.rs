@@ -12,7 +12,7 @@ use super::schema::ShapeKind;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::MechanicsSolverKind;
+use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind};
 use crate::solver::{Effect, HumidityField};
 
 /// What a key accepts.
@@ -126,6 +126,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("mechanics.max_iterations", Range::Integer { min: 1, max: 100_000_000 }, "equilibrium: iteration budget per solve"),
     key("mechanics.coarse_blocks", Range::Integer { min: 0, max: 1000 }, "blocks across the disk in the CG coarse space (0: block-Jacobi only)"),
     key("mechanics.hourglass", real(0.0, 100.0, false, false), "hourglass penalty γ (total_lagrangian_cg)"),
+    key("mechanics.interface_strain", Range::OneOf(variant_names::<InterfaceStrain>), "where a particle next to a stiffer or softer phase reads its stress's strain (total_lagrangian_cg)"),
     key("mechanics.round_iterations", Range::Integer { min: 0, max: 100_000_000 }, "iteration cap of the solves between failure rounds (0: full solves)"),
     key("mechanics.strain_tolerance", real(0.0, 1e-2, false, false), "re-solve when α(h0 − h) moved by more than this"),
     key("mechanics.viscosity_alpha", real(0.0, 10.0, false, false), "artificial viscosity α_Π (dynamic_relaxation)"),

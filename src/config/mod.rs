@@ -322,6 +322,7 @@ impl Preset {
                 tolerance: mech.tolerance,
                 max_iterations: mech.max_iterations as usize,
                 hourglass: mech.hourglass,
+                interface_strain: mech.interface_strain,
                 coarse_blocks: mech.coarse_blocks as usize,
                 strain_tolerance: mech.strain_tolerance,
                 round_iterations: mech.round_iterations as usize,

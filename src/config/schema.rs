@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::MechanicsSolverKind;
+use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind};
 use crate::solver::{Effect, HumidityField};
 
 /// A whole preset after inheritance and `--set` overrides: every key typed, defaults filled.
@@ -312,6 +312,7 @@ pub struct MechanicsKeys {
     pub max_iterations: u64,
     pub coarse_blocks: u64,
     pub hourglass: f64,
+    pub interface_strain: InterfaceStrain,
     pub round_iterations: u64,
     pub strain_tolerance: f64,
     pub viscosity_alpha: f64,
@@ -328,6 +329,7 @@ impl Default for MechanicsKeys {
             max_iterations: 50_000,
             coarse_blocks: 32,
             hourglass: 1.0,
+            interface_strain: InterfaceStrain::OwnSide,
             round_iterations: 0,
             strain_tolerance: 5e-7,
             viscosity_alpha: 1.0,

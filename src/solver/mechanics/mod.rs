@@ -65,6 +65,19 @@ pub enum MechanicsSolverKind {
     DynamicRelaxation,
 }
 
+/// How a particle next to a material interface reads the strain its stress comes from
+/// (docs/model.md §6; total_lagrangian_cg).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InterfaceStrain {
+    /// From the pairs on its own side, where the strain is smooth: the jump of the strain at the
+    /// interface stays out of its stress.
+    OwnSide,
+    /// From every pair of its kernel, as the equilibrium does (earlier releases): the row
+    /// against a stiffer inclusion reads a mix of the two sides' strains.
+    Kernel,
+}
+
 /// Numerical options of the mechanics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MechanicsOptions {
@@ -75,6 +88,8 @@ pub struct MechanicsOptions {
     pub max_iterations: usize,
     /// Hourglass penalty γ (dimensionless, times E/r²).
     pub hourglass: f64,
+    /// How the stress next to a material interface reads its strain.
+    pub interface_strain: InterfaceStrain,
     /// Blocks across the diameter of the coarse space of the CG preconditioner (0: block-Jacobi
     /// only).
     pub coarse_blocks: usize,
@@ -340,7 +355,7 @@ impl Mechanics {
         if let Some(st) = &stencil {
             st.snap(&mut topo);
         }
-        let tl = TotalLagrangian::new(&topo, options.hourglass, stencil);
+        let tl = TotalLagrangian::new(&topo, options.hourglass, stencil, options.interface_strain);
         let base_youngs = topo.youngs.clone();
         let model = Model {
             mat: Materials { elastic: elastic.clone(), shrinkage_stress: vec![0.0; n] },
@@ -553,6 +568,7 @@ mod tests {
             tolerance: 1e-10,
             max_iterations: 20_000,
             hourglass: 1.0,
+            interface_strain: InterfaceStrain::OwnSide,
             coarse_blocks: 0,
             strain_tolerance: 0.0,
             round_iterations: 0,
@@ -675,6 +691,55 @@ mod tests {
     /// whose inward neighbours are all softened to s = 0.2 (its inward pairs carry η = 0.04,
     /// those along the surface 1) keeps its gradient, and it reproduces a linear displacement
     /// field exactly; with those neighbours cracked through it is cut off.
+    /// Two phases bonded along x = 0 (aggregate, 72 GPa, left; mortar, 28 GPa, right) under a
+    /// displacement linear on each side, u_x = ε_side x, u_y = ε_y y: the strain jumps at the
+    /// interface. Read from its own side, every particle's stress is exact; read over the whole
+    /// kernel, the rows at the interface mix the two strains (docs/model.md §6).
+    #[test]
+    fn a_particle_next_to_an_interface_reads_its_own_sides_strain() {
+        let dx = 0.5e-3;
+        let particles = ParticleSet::lattice_disk(0.01, dx, 0.0);
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        let n = particles.n_real;
+        let left = |i: usize| particles.x[i] < -0.25 * dx;
+        let phases: Vec<Phase> = (0..n).map(|i| if left(i) { Phase::Aggregate } else { Phase::Mortar }).collect();
+        let materials = of_phases(&phases);
+        let (eps_left, eps_right, eps_y) = (1e-5, 4e-5, 2e-5);
+        let u: Vec<[f64; 2]> = (0..n)
+            .map(|i| [if left(i) { eps_left } else { eps_right } * particles.x[i], eps_y * particles.y[i]])
+            .collect();
+        // Interface rows: within two spacings of x = 0, away from the disk's surface.
+        let rows: Vec<usize> =
+            (0..n).filter(|&i| particles.x[i].abs() < 2.1 * dx && particles.y[i].abs() < 5e-3).collect();
+        let worst = |interface_strain: InterfaceStrain| {
+            let m = Mechanics::new(
+                &particles,
+                &neighbours,
+                &kernel,
+                &materials,
+                2e-4,
+                MechanicsOptions { interface_strain, ..options() },
+            );
+            let stress = m.model.tl.stresses(&m.model.topo, &m.model.mat, &u);
+            rows.iter()
+                .map(|&i| {
+                    let e = Elastic::new(materials[i].youngs_modulus_pa, materials[i].poisson_ratio);
+                    let exx = if left(i) { eps_left } else { eps_right };
+                    let exact =
+                        [e.lambda * (exx + eps_y) + 2.0 * e.mu * exx, e.lambda * (exx + eps_y) + 2.0 * e.mu * eps_y];
+                    (0..2)
+                        .map(|k| (stress[i][k] - exact[k]).abs() / exact[k].abs())
+                        .fold(stress[i][2].abs() / exact[0], f64::max)
+                })
+                .fold(0.0, f64::max)
+        };
+        let (own, mixed) = (worst(InterfaceStrain::OwnSide), worst(InterfaceStrain::Kernel));
+        println!("worst stress error at the interface rows: own side {own:.2e}, whole kernel {mixed:.3}");
+        assert!(own < 1e-5, "own side: stress off by {own:.2e} of the exact");
+        assert!(mixed > 0.1, "the whole kernel mixes the strains by only {mixed:.3}");
+    }
+
     #[test]
     fn a_particle_behind_damaged_neighbours_keeps_its_gradient() {
         let dx = 0.5e-3;

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use super::lattice::{self, LatticeStencil};
 use super::visibility::Visibility;
-use super::{Materials, Terms, Topology};
+use super::{InterfaceStrain, Materials, Terms, Topology};
 use crate::solver::linalg::CHUNK;
 
 /// Smallest eigenvalue of the (symmetrised) moment matrix Σ V_j ∇_i W_ij ⊗ x_ij below which a
@@ -34,6 +34,12 @@ const MIN_ACTIVE_PAIRS: usize = 3;
 
 /// |det M| below which the moment matrix counts as singular.
 const SINGULAR_MOMENT: f64 = 1e-12;
+
+/// Ratio of two neighbours' undamaged Young's moduli above which they lie on the two sides of a
+/// material interface, where a particle reads the strain of its stress from its own side
+/// (docs/model.md §6): aggregate against ITZ is 3, steel against mortar 7.1; ITZ against mortar
+/// (1.17) and the ITZ's blended layers are one side.
+pub(super) const INTERFACE_CONTRAST: f64 = 1.5;
 
 /// Stiffness left to an inactive particle's own displacement, as a fraction of E·V/dx²: enough
 /// to keep the system definite, far too small to carry load.
@@ -80,6 +86,12 @@ pub(super) struct TotalLagrangian {
     /// Per pair: the crack band's factor η_ij of the last rebuild (empty without the
     /// visibility rule or a lattice), for the lattice form's per-offset table.
     pair_eta: Vec<f64>,
+    /// Per pair: whether its ends lie on the two sides of a material interface (empty when the
+    /// stress reads the strain over the whole kernel, [`InterfaceStrain::Kernel`]).
+    across: Vec<bool>,
+    /// Per particle with pairs across an interface whose own side spans the plane: L_i of its
+    /// own side's pairs, from which its stress is read ([`InterfaceStrain::OwnSide`]).
+    own_side: Vec<Option<[f64; 4]>>,
 }
 
 /// How the rebuild decides each pair's activity η_ij.
@@ -140,11 +152,22 @@ struct ParticleOperator {
     wx: [f64; 2],
     /// Has a gradient and carries stress.
     active: bool,
+    /// L_i of its own side's pairs, next to a material interface.
+    own_side: Option<[f64; 4]>,
 }
 
 impl ParticleOperator {
     fn inactive(i: usize) -> Self {
-        ParticleOperator { i, l: [0.0; 4], c: 0.0, gsum: [0.0; 2], wxx: [0.0; 3], wx: [0.0; 2], active: false }
+        ParticleOperator {
+            i,
+            l: [0.0; 4],
+            c: 0.0,
+            gsum: [0.0; 2],
+            wxx: [0.0; 3],
+            wx: [0.0; 2],
+            active: false,
+            own_side: None,
+        }
     }
 }
 
@@ -174,9 +197,27 @@ impl PairSums {
 impl TotalLagrangian {
     /// The operator of `topo`, in lattice form where `stencil` is given (its geometry snapped
     /// into `topo`, see [`LatticeStencil::snap`]).
-    pub(super) fn new(topo: &Topology, hourglass: f64, stencil: Option<LatticeStencil>) -> Self {
+    pub(super) fn new(
+        topo: &Topology,
+        hourglass: f64,
+        stencil: Option<LatticeStencil>,
+        interface: InterfaceStrain,
+    ) -> Self {
         let n = topo.n;
         let pairs = topo.nbrs.len();
+        // The interfaces are those of the undamaged materials: damage does not move them.
+        let across = match interface {
+            InterfaceStrain::Kernel => Vec::new(),
+            InterfaceStrain::OwnSide => (0..n)
+                .into_par_iter()
+                .flat_map_iter(|i| {
+                    topo.neighbours(i).iter().map(move |&j| {
+                        let (a, b) = (topo.youngs[i], topo.youngs[j as usize]);
+                        a.max(b) > INTERFACE_CONTRAST * a.min(b)
+                    })
+                })
+                .collect(),
+        };
         let mut op = TotalLagrangian {
             hourglass,
             pg: vec![[0.0; 2]; pairs],
@@ -203,6 +244,8 @@ impl TotalLagrangian {
             use_lattice: true,
             lattice_exact: true,
             pair_eta: Vec::new(),
+            across,
+            own_side: vec![None; n],
         };
         op.rebuild(topo, PairActivity { intact: &vec![true; n], visible: None, lattice_exact: true }, None);
         op
@@ -325,6 +368,8 @@ impl TotalLagrangian {
                 // The moment of the pairs that carry anything, each at full weight: the
                 // geometry the gradient rests on, whatever the damage weights (§7.2).
                 let mut m_visible = [0.0f64; 4];
+                // The same two moments over the pairs of its own side of an interface.
+                let (mut m_own, mut m_own_visible, mut count_own, mut crosses) = ([0.0f64; 4], [0.0f64; 4], 0, false);
                 let mut gs = [0.0f64; 2];
                 let (mut wxx, mut wx) = ([0.0f64; 3], [0.0f64; 2]);
                 for p in range.clone() {
@@ -356,6 +401,13 @@ impl TotalLagrangian {
                     m_visible[3] += g1[1] * xy;
                     wsum += topo.volume * topo.w[p] * eta;
                     count += 1;
+                    if self.across.get(p).copied().unwrap_or(false) {
+                        crosses = true;
+                    } else {
+                        add_moment(&mut m_own, [gx, gy], [xx, xy]);
+                        add_moment(&mut m_own_visible, g1, [xx, xy]);
+                        count_own += 1;
+                    }
                 }
                 let det = m[0] * m[3] - m[1] * m[2];
                 // A particle is detached when its visible pairs do not span the plane: too few,
@@ -381,10 +433,20 @@ impl TotalLagrangian {
                 // w_ij = γ V E_i (V W_ij / Σ_j V W_ij) / r_ij²: per particle, the penalty has the
                 // scale of the elastic energy density E (δ/r)² whatever the neighbour count.
                 let c = self.hourglass * topo.volume * topo.youngs[i] * topo.volume / wsum;
-                ParticleOperator { i, l, c, gsum, wxx, wx, active: true }
+                // Next to an interface the kernel mixes the two sides' strains, which jump there
+                // (a mortar row against a 7× stiffer core read 23 % too much hoop stress): the
+                // stress is read from the particle's own side where that side spans the plane.
+                let det_own = m_own[0] * m_own[3] - m_own[1] * m_own[2];
+                let own_side = (crosses
+                    && count_own >= MIN_ACTIVE_PAIRS
+                    && smallest_eigenvalue(m_own_visible) >= MIN_MOMENT
+                    && det_own != 0.0)
+                    .then(|| [m_own[3] / det_own, -m_own[1] / det_own, -m_own[2] / det_own, m_own[0] / det_own]);
+                ParticleOperator { i, l, c, gsum, wxx, wx, active: true, own_side }
             })
             .collect();
-        for ParticleOperator { i, l, c, gsum, wxx, wx, active } in rows {
+        for ParticleOperator { i, l, c, gsum, wxx, wx, active, own_side } in rows {
+            self.own_side[i] = own_side;
             set(&mut self.l, i, l);
             self.c_hg[i] = c;
             set(&mut self.gsum, i, gsum);
@@ -416,9 +478,27 @@ impl TotalLagrangian {
     /// H_i = Σ_j (u_j − u_i) ⊗ L_i V_j ∇_i W_ij as [Hxx, Hxy, Hyx, Hyy] (zero when inactive).
     #[inline]
     pub(super) fn gradient_of(&self, topo: &Topology, u: &[[f64; 2]], i: usize) -> [f64; 4] {
+        self.corrected(i, self.raw_sum(topo, u, i, |_| true))
+    }
+
+    /// The gradient a particle's stress is read from: next to a material interface, that of its
+    /// own side's pairs (exact for a field linear on that side), elsewhere [`Self::gradient_of`].
+    pub(super) fn stress_gradient_of(&self, topo: &Topology, u: &[[f64; 2]], i: usize) -> [f64; 4] {
+        match self.own_side[i] {
+            None => self.gradient_of(topo, u, i),
+            Some(l) => times_transpose(self.raw_sum(topo, u, i, |p| !self.across[p]), l),
+        }
+    }
+
+    /// A = Σ_j (u_j − u_i) ⊗ V_j ∇_i W_ij over the pairs `keep` admits, [xx, xy, yx, yy].
+    #[inline]
+    fn raw_sum(&self, topo: &Topology, u: &[[f64; 2]], i: usize, keep: impl Fn(usize) -> bool) -> [f64; 4] {
         let mut a = [0.0f64; 4];
         let ui = u[i];
         for p in topo.offsets[i]..topo.offsets[i + 1] {
+            if !keep(p) {
+                continue;
+            }
             let g = self.pg[p];
             let uj = u[topo.nbrs[p] as usize];
             let (dx, dy) = (uj[0] - ui[0], uj[1] - ui[1]);
@@ -428,14 +508,13 @@ impl TotalLagrangian {
             a[2] += dy * gx;
             a[3] += dy * gy;
         }
-        self.corrected(i, a)
+        a
     }
 
     /// H = A Lᵀ: the corrected displacement gradient of particle i from its raw sum A.
     #[inline(always)]
     fn corrected(&self, i: usize, a: [f64; 4]) -> [f64; 4] {
-        let l = get(&self.l, i);
-        [a[0] * l[0] + a[1] * l[1], a[0] * l[2] + a[1] * l[3], a[2] * l[0] + a[3] * l[1], a[2] * l[2] + a[3] * l[3]]
+        times_transpose(a, get(&self.l, i))
     }
 
     /// Stress [σxx, σyy, σxy] of every particle for displacement u (Pa).
@@ -443,7 +522,7 @@ impl TotalLagrangian {
         (0..topo.n)
             .into_par_iter()
             .with_min_len(CHUNK)
-            .map(|i| if self.active[i] { stress(mat, i, self.gradient_of(topo, u, i), true) } else { [0.0; 3] })
+            .map(|i| if self.active[i] { stress(mat, i, self.stress_gradient_of(topo, u, i), true) } else { [0.0; 3] })
             .collect()
     }
 
@@ -821,6 +900,21 @@ fn stress_terms_row(
         t2[k] = tyx * l0[k] + tyy * l2[k];
         t3[k] = tyx * l1[k] + tyy * l3[k];
     }
+}
+
+/// A Lᵀ of two row-major 2×2 matrices.
+#[inline(always)]
+fn times_transpose(a: [f64; 4], l: [f64; 4]) -> [f64; 4] {
+    [a[0] * l[0] + a[1] * l[1], a[0] * l[2] + a[1] * l[3], a[2] * l[0] + a[3] * l[1], a[2] * l[2] + a[3] * l[3]]
+}
+
+/// m += g ⊗ x, [xx, xy, yx, yy].
+#[inline(always)]
+fn add_moment(m: &mut [f64; 4], g: [f64; 2], x: [f64; 2]) {
+    m[0] += g[0] * x[0];
+    m[1] += g[0] * x[1];
+    m[2] += g[1] * x[0];
+    m[3] += g[1] * x[1];
 }
 
 /// The smallest eigenvalue of the symmetric part of a 2×2 matrix [xx, xy, yx, yy].
