@@ -686,11 +686,6 @@ mod tests {
         }
     }
 
-    /// docs/model.md §7.2: whether a particle has a gradient is a question of its visible
-    /// pairs' geometry, not of their damage weights. A particle on a strip's straight surface
-    /// whose inward neighbours are all softened to s = 0.2 (its inward pairs carry η = 0.04,
-    /// those along the surface 1) keeps its gradient, and it reproduces a linear displacement
-    /// field exactly; with those neighbours cracked through it is cut off.
     /// Two phases bonded along x = 0 (aggregate, 72 GPa, left; mortar, 28 GPa, right) under a
     /// displacement linear on each side, u_x = ε_side x, u_y = ε_y y: the strain jumps at the
     /// interface. Read from its own side, every particle's stress is exact; read over the whole
@@ -740,6 +735,11 @@ mod tests {
         assert!(mixed > 0.1, "the whole kernel mixes the strains by only {mixed:.3}");
     }
 
+    /// docs/model.md §7.2: whether a particle has a gradient is a question of its visible
+    /// pairs' geometry, not of their damage weights. A particle on a strip's straight surface
+    /// whose inward neighbours are all softened to s = 0.2 (its inward pairs carry η = 0.04,
+    /// those along the surface 1) keeps its gradient, and it reproduces a linear displacement
+    /// field exactly; with those neighbours cracked through it is cut off.
     #[test]
     fn a_particle_behind_damaged_neighbours_keeps_its_gradient() {
         let dx = 0.5e-3;

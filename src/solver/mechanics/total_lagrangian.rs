@@ -39,7 +39,7 @@ const SINGULAR_MOMENT: f64 = 1e-12;
 /// material interface, where a particle reads the strain of its stress from its own side
 /// (docs/model.md §6): aggregate against ITZ is 3, steel against mortar 7.1; ITZ against mortar
 /// (1.17) and the ITZ's blended layers are one side.
-pub(super) const INTERFACE_CONTRAST: f64 = 1.5;
+const INTERFACE_CONTRAST: f64 = 1.5;
 
 /// Stiffness left to an inactive particle's own displacement, as a fraction of E·V/dx²: enough
 /// to keep the system definite, far too small to carry load.
@@ -269,10 +269,7 @@ impl TotalLagrangian {
         let (mut m, mut eta_max) = ([0.0f64; 4], 0.0f64);
         for p in topo.offsets[i]..topo.offsets[i + 1] {
             let (g, x) = (self.pg[p], self.px[p]);
-            m[0] += g[0] as f64 * x[0] as f64;
-            m[1] += g[0] as f64 * x[1] as f64;
-            m[2] += g[1] as f64 * x[0] as f64;
-            m[3] += g[1] as f64 * x[1] as f64;
+            add_moment(&mut m, [g[0] as f64, g[1] as f64], [x[0] as f64, x[1] as f64]);
             eta_max = eta_max.max(visibility.factor(p, i, topo.nbrs[p] as usize, stiffness));
         }
         smallest_eigenvalue(m) / eta_max
@@ -386,19 +383,13 @@ impl TotalLagrangian {
                     wxx[2] += w * xy * xy;
                     wx[0] += w * xx;
                     wx[1] += w * xy;
-                    m[0] += gx * xx;
-                    m[1] += gx * xy;
-                    m[2] += gy * xx;
-                    m[3] += gy * xy;
+                    add_moment(&mut m, [gx, gy], [xx, xy]);
                     gs[0] += gx;
                     gs[1] += gy;
                     let eta = pairs.factor(p, i, topo.nbrs[p] as usize).unwrap_or(1.0);
                     // (Rounded as `pg` is at η = 1, so that without damage this is `m` exactly.)
                     let g1 = topo.grad_raw[p].map(|g| g as f32 as f64);
-                    m_visible[0] += g1[0] * xx;
-                    m_visible[1] += g1[0] * xy;
-                    m_visible[2] += g1[1] * xx;
-                    m_visible[3] += g1[1] * xy;
+                    add_moment(&mut m_visible, g1, [xx, xy]);
                     wsum += topo.volume * topo.w[p] * eta;
                     count += 1;
                     if self.across.get(p).copied().unwrap_or(false) {
@@ -428,7 +419,7 @@ impl TotalLagrangian {
                 {
                     return ParticleOperator::inactive(i);
                 }
-                let l = [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det];
+                let l = inverse(m, det);
                 let gsum = gs;
                 // w_ij = γ V E_i (V W_ij / Σ_j V W_ij) / r_ij²: per particle, the penalty has the
                 // scale of the elastic energy density E (δ/r)² whatever the neighbour count.
@@ -441,7 +432,7 @@ impl TotalLagrangian {
                     && count_own >= MIN_ACTIVE_PAIRS
                     && smallest_eigenvalue(m_own_visible) >= MIN_MOMENT
                     && det_own != 0.0)
-                    .then(|| [m_own[3] / det_own, -m_own[1] / det_own, -m_own[2] / det_own, m_own[0] / det_own]);
+                    .then(|| inverse(m_own, det_own));
                 ParticleOperator { i, l, c, gsum, wxx, wx, active: true, own_side }
             })
             .collect();
@@ -906,6 +897,12 @@ fn stress_terms_row(
 #[inline(always)]
 fn times_transpose(a: [f64; 4], l: [f64; 4]) -> [f64; 4] {
     [a[0] * l[0] + a[1] * l[1], a[0] * l[2] + a[1] * l[3], a[2] * l[0] + a[3] * l[1], a[2] * l[2] + a[3] * l[3]]
+}
+
+/// The inverse of a 2×2 matrix [xx, xy, yx, yy] of determinant `det`.
+#[inline(always)]
+fn inverse(m: [f64; 4], det: f64) -> [f64; 4] {
+    [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det]
 }
 
 /// m += g ⊗ x, [xx, xy, yx, yy].
