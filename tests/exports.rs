@@ -203,3 +203,66 @@ fn png_has_its_size_and_shows_the_humidity_field() {
     assert!(distinct.len() > 50, "{} colours", distinct.len());
     assert!(rgb.chunks(3).any(|c| c == [210, 30, 30]), "no failed particle is drawn");
 }
+
+/// docs/model.md §6.1 (issue 15): a long pile's slice in generalised plane strain, exported and
+/// read back with VTK's own reader. From the recorded fields alone: the axial force over the
+/// section vanishes (Σ σ_zz V, all particles of one area, against Σ |σ_zz| V; below 10⁻⁴, the
+/// float32 storage), and σ_zz = σ_r + σ_θ = σ_xx + σ_yy as the long cylinder's closed form says
+/// for a homogeneous section under radial drying (RMS beyond the two outer rows, within 2 % of
+/// the largest σ_zz).
+#[test]
+fn the_exported_axial_stress_balances_the_section() {
+    let dir = tempfile::tempdir().unwrap();
+    let export = dir.path().join("export");
+    let sets = [
+        "geometry.dx_mm=1",
+        "drying.t_end_days=2",
+        "aggregates.pa=0",
+        "effects=[\"diffusion\", \"shrinkage\"]",
+        "mechanics.plane=\"generalized_plane_strain\"",
+        "mechanics.tolerance=1e-8",
+    ];
+    let mut cmd = common::workbench();
+    cmd.args(["--preset", "D1", "--quiet", "--every", "1000", "--export"]).arg(&export);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let script = format!(
+        r#"
+import json, os, glob
+import numpy as np
+import vtk
+from vtk.util.numpy_support import vtk_to_numpy
+last = sorted(glob.glob(os.path.join({dir:?}, "D1_step*.vtp")))[-1]
+r = vtk.vtkXMLPolyDataReader()
+r.SetFileName(last)
+r.Update()
+assert r.GetErrorCode() == 0
+poly = r.GetOutput()
+pd = poly.GetPointData()
+a = lambda name: vtk_to_numpy(pd.GetArray(name)).astype(float)
+p = vtk_to_numpy(poly.GetPoints().GetData())[:, :2].astype(float)
+zz, xx, yy = a("stress_zz_mpa"), a("stress_xx_mpa"), a("stress_yy_mpa")
+r_mm = np.hypot(p[:, 0], p[:, 1])
+inner = r_mm < r_mm.max() - 2.0
+print(json.dumps({{
+    "force": float(abs(zz.sum()) / np.abs(zz).sum()),
+    "rms": float(np.sqrt(np.mean((zz[inner] - xx[inner] - yy[inner]) ** 2)) / np.abs(zz).max()),
+    "largest": float(np.abs(zz).max()),
+}}))
+"#,
+        dir = export.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let (force, rms) = (v["force"].as_f64().unwrap(), v["rms"].as_f64().unwrap());
+    println!(
+        "from the VTK file: axial force {force:.2e} of Σ|σ_zz|, σ_zz − (σ_xx + σ_yy) RMS {:.3} % of {:.3} MPa",
+        100.0 * rms,
+        v["largest"]
+    );
+    assert!(v["largest"].as_f64().unwrap() > 0.1, "{v}");
+    assert!(force < 1e-4, "{v}");
+    assert!(rms < 0.02, "{v}");
+}

@@ -8,9 +8,9 @@
 
 mod common;
 
-use workbench::solver::mechanics::{Mechanics, MechanicsOptions, MechanicsSolverKind};
+use workbench::solver::mechanics::{Mechanics, MechanicsOptions, MechanicsSolverKind, Plane, SolveReport};
 use workbench::solver::verification::exact::DiskDrying;
-use workbench::solver::verification::{radial_drying_errors, StressErrors};
+use workbench::solver::verification::{radial_drying_errors, radial_drying_exact, StressErrors};
 use workbench::solver::Simulation;
 
 fn options(solver: MechanicsSolverKind) -> MechanicsOptions {
@@ -76,16 +76,23 @@ fn free_shrinkage_contracts_without_stress() {
     }
 }
 
-fn radial_drying(dx_mm: f64, solver: MechanicsSolverKind) -> StressErrors {
-    let (sim, mut m) = homogeneous(dx_mm, solver);
+/// Gives the disk of `sim` the exact radial-drying humidity at τ (docs/model.md §10.1) and
+/// solves `m` for it.
+fn solve_radial_drying(sim: &Simulation, m: &mut Mechanics, tau: f64) -> (DiskDrying, SolveReport) {
     let c = sim.config();
-    let tau = 0.02;
     let exact_h = DiskDrying::new(c.h0, c.h_boundary, 1e-3);
     let p = sim.particles();
     let h: Vec<f64> = (0..p.n_real).map(|i| exact_h.humidity(p.radius_of(i) / p.radius, tau)).collect();
     m.set_humidity(&h, c.h0);
     let report = m.solve();
     assert!(report.converged, "{report:?}");
+    (exact_h, report)
+}
+
+fn radial_drying(dx_mm: f64, solver: MechanicsSolverKind) -> StressErrors {
+    let (sim, mut m) = homogeneous(dx_mm, solver);
+    let tau = 0.02;
+    let (exact_h, report) = solve_radial_drying(&sim, &mut m, tau);
     let e = radial_drying_errors(&sim, &m, &exact_h, tau);
     println!(
         "{solver:?} dx = {dx_mm} mm ({} iterations): profile error {:.2} %, outer-row hoop {:+.2} %, centre {:.2} %, pointwise beyond 2 mm {:.2} %, RMS {:.2} % (of σ_θ(R))",
@@ -174,5 +181,93 @@ fn a_turned_lattice_gives_the_same_radial_drying() {
     ] {
         // The CG tolerance (1e-8 relative residual) bounds the difference.
         assert!((a - t).abs() < 1e-5, "{a} against {t}");
+    }
+}
+
+/// A homogeneous mortar disk's mechanics in the given plane (dx = 1 mm, tolerance 1e-8).
+fn homogeneous_in(plane: Plane) -> (Simulation, Mechanics) {
+    let sim = Simulation::new(common::config(
+        "baseline",
+        &["aggregates.pa=0", "effects=[\"diffusion\"]", "geometry.dx_mm=1"],
+    ))
+    .unwrap();
+    let m = sim.build_mechanics(MechanicsOptions { plane, ..options(MechanicsSolverKind::TotalLagrangianCg) });
+    (sim, m)
+}
+
+/// docs/model.md §6.1 (issue 15). Under a uniform shrinkage a free homogeneous disk has no
+/// stress in any of its four components once its axis may shorten: σ_zz is E α Δh with the
+/// axis held (plane strain) and vanishes in generalised plane strain, where the section
+/// shortens by α Δh. Bounds: 10⁻⁶ of E α Δh (the solver tolerance is 10⁻⁸; measured below
+/// 10⁻⁷), and the plane-strain σ_zz within 10⁻⁶ of E α Δh.
+#[test]
+fn a_free_disk_shrinks_without_any_stress_once_its_axis_is_free() {
+    for plane in [Plane::PlaneStrain, Plane::GeneralizedPlaneStrain] {
+        let (sim, mut m) = homogeneous_in(plane);
+        let c = sim.config();
+        let dh = 0.3;
+        m.set_humidity(&vec![c.h0 - dh; sim.particles().n_real], c.h0);
+        let report = m.solve();
+        assert!(report.converged, "{plane:?}: {report:?}");
+        let e = c.materials.mortar.youngs_modulus_pa;
+        let scale = e * c.alpha * dh;
+        let worst_in_plane =
+            m.stress().iter().map(|s| s[0].abs().max(s[1].abs()).max(s[2].abs())).fold(0.0, f64::max) / scale;
+        let expect_zz = if plane == Plane::PlaneStrain { scale } else { 0.0 };
+        let worst_zz = m.stress_zz().iter().map(|s| (s - expect_zz).abs()).fold(0.0, f64::max) / scale;
+        println!(
+            "{plane:?}: {} iterations; worst in-plane stress {worst_in_plane:.2e}, worst σ_zz error {worst_zz:.2e} of EαΔh; axial strain {:?}",
+            report.iterations,
+            m.axial_strain()
+        );
+        assert!(worst_in_plane < 1e-6 && worst_zz < 1e-6, "{plane:?}");
+        if let Some([e0, kx, ky]) = m.axial_strain() {
+            assert!((e0 + c.alpha * dh).abs() < 1e-6 * c.alpha * dh, "ε₀ = {e0}");
+            assert!(kx.abs() * p_radius(&sim) < 1e-6 * c.alpha * dh && ky.abs() * p_radius(&sim) < 1e-6 * c.alpha * dh);
+            assert!(m.axial_imbalance().unwrap() < 1e-8, "{:?}", m.axial_imbalance());
+        }
+    }
+}
+
+fn p_radius(sim: &Simulation) -> f64 {
+    sim.particles().radius
+}
+
+/// docs/model.md §6.1 (issue 15). Radial drying (τ = 0.02) of a homogeneous disk: σ_zz against
+/// the closed forms of a long cylinder — with the axis held, ν(σ_r + σ_θ) − Eε*; free to shorten
+/// with zero axial force, E'[(2/R²)∫ε* r dr − ε*] — as an RMS over the particles beyond the two
+/// outer rows, relative to the exact surface value. Bound: 2 % (the issue’s); measured 0.19 %
+/// (held) and 0.28 % (free) at dx = 1 mm. The axial force and moments vanish to the solver
+/// tolerance.
+#[test]
+fn the_axial_stress_of_radial_drying_matches_the_long_cylinder() {
+    for plane in [Plane::PlaneStrain, Plane::GeneralizedPlaneStrain] {
+        let (sim, mut m) = homogeneous_in(plane);
+        let tau = 0.02;
+        let (exact_h, report) = solve_radial_drying(&sim, &mut m, tau);
+        let p = sim.particles();
+        let exact = radial_drying_exact(&sim, &exact_h, tau);
+        let free = plane == Plane::GeneralizedPlaneStrain;
+        let scale = exact.axial(p.radius, free);
+        let (mut sq, mut count) = (0.0, 0.0);
+        for i in 0..p.n_real {
+            let r = p.radius_of(i);
+            if r < p.radius - 2.0 * p.dx {
+                sq += ((m.stress_zz()[i] - exact.axial(r, free)) / scale).powi(2);
+                count += 1.0;
+            }
+        }
+        let rms = (sq / count).sqrt();
+        println!(
+            "{plane:?}: {} iterations; σ_zz RMS error {:.3} % of the exact surface value {:.3} MPa; axial imbalance {:?}",
+            report.iterations,
+            100.0 * rms,
+            scale * 1e-6,
+            m.axial_imbalance()
+        );
+        assert!(rms < 0.02, "{plane:?}: RMS {rms}");
+        if free {
+            assert!(m.axial_imbalance().unwrap() <= 1e-8, "{:?}", m.axial_imbalance());
+        }
     }
 }

@@ -273,3 +273,37 @@ fn environment_errors_name_the_key_the_file_and_the_line() {
     let err = load_with(&["environment.humidity=0.7", "environment.kind=\"tidal\""]).unwrap_err();
     assert!(err.to_string().contains("environment.humidity") && err.to_string().contains("\"constant\""), "{err}");
 }
+
+/// docs/model.md §5.2–5.3, §6.1 (issue 15): creep, ageing and the plane name the key and the
+/// range — a chain that cannot fit the code with compliances ≥ 0, an age ≤ 0, a plane or a
+/// history the chosen solver does not support, an effect without the one it needs.
+#[test]
+fn creep_ageing_and_plane_errors_name_the_key_and_the_range() {
+    let with = |sets: &[&str]| load_with(sets).unwrap_err().to_string();
+    let creep = "effects=[\"diffusion\", \"shrinkage\", \"cracking\", \"creep\"]";
+    let err = with(&[creep, "creep.retardation_times_days=[0.001, 0.0011, 0.0012]"]);
+    assert!(err.contains("creep.retardation_times_days") && err.contains("within 5 %"), "{err}");
+    let err = with(&[creep, "creep.retardation_times_days=[10.0, 1.0]"]);
+    assert!(err.contains("creep.retardation_times_days") && err.contains("strictly increasing"), "{err}");
+    let err = with(&[creep, "creep.retardation_times_days=[0.0, 1.0]"]);
+    assert!(err.contains("creep.retardation_times_days") && err.contains("0 < value"), "{err}");
+    let err = with(&[creep, "creep.retardation_times_days=[]"]);
+    assert!(err.contains("creep.retardation_times_days") && err.contains("1 to 12 numbers"), "{err}");
+    let err = with(&["drying.start_age_days=0"]);
+    assert!(err.contains("`drying.start_age_days` = 0") && err.contains("0 < value"), "{err}");
+    let err = with(&["creep.model=\"maxwell\""]);
+    assert!(err.contains("\"effective_modulus\", \"kelvin_chain\""), "{err}");
+    let err = with(&["creep.aging_coefficient=0"]);
+    assert!(err.contains("creep.aging_coefficient") && err.contains("0 < value ≤ 1"), "{err}");
+    let err = with(&["ageing.cement_s=-0.1"]);
+    assert!(err.contains("ageing.cement_s"), "{err}");
+    let err = with(&["effects=[\"diffusion\", \"creep\"]"]);
+    assert!(err.contains("\"creep\" needs \"shrinkage\""), "{err}");
+    let seeds = ["mechanics.solver=\"dynamic_relaxation\"", "cracks.model=\"strength\""];
+    let err = with(&[seeds[0], seeds[1], "mechanics.plane=\"generalized_plane_strain\""]);
+    assert!(err.contains("mechanics.plane") && err.contains("allowed: \"plane_strain\""), "{err}");
+    let err = with(&[seeds[0], seeds[1], "effects=[\"diffusion\", \"shrinkage\", \"ageing\"]"]);
+    assert!(err.contains("effects") && err.contains("total_lagrangian_cg"), "{err}");
+    let err = with(&["mechanics.plane=\"plane_stress\""]);
+    assert!(err.contains("\"plane_strain\", \"generalized_plane_strain\""), "{err}");
+}

@@ -1,6 +1,7 @@
 //! Issue 5: a property test over random valid presets at coarse resolution. Whatever the
 //! aggregates, kernel, smoothing length, operator, boundary, integrator, diffusivity and
-//! shrinkage, and under either fracture law, a run keeps the invariants of the hard-case suite
+//! shrinkage, under either fracture law, in either plane and with or without creep and ageing,
+//! a run keeps the invariants of the hard-case suite
 //! (`common::run_checked`, damage never decreasing among them).
 
 mod common;
@@ -23,7 +24,13 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
         (-10.0f64..-8.0, -5.0f64..-3.0, 0.5f64..4.0),
         numerics,
         prop_oneof![3 => Just("total_lagrangian_cg"), 1 => Just("dynamic_relaxation")],
-        (prop_oneof![Just("strength"), Just("crack_band")], prop_oneof![Just("own_side"), Just("kernel")]),
+        (
+            prop_oneof![Just("strength"), Just("crack_band")],
+            prop_oneof![Just("own_side"), Just("kernel")],
+            prop_oneof![Just("plane_strain"), Just("generalized_plane_strain")],
+        ),
+        prop_oneof![Just(""), Just(", \"creep\""), Just(", \"ageing\""), Just(", \"creep\", \"ageing\"")],
+        prop_oneof![Just("kelvin_chain"), Just("effective_modulus")],
     )
         .prop_map(
             |(
@@ -32,10 +39,16 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
                 (log_dh, log_alpha, days),
                 (op, boundary, integrator),
                 solver,
-                (model, interface_strain),
+                (model, interface_strain, plane),
+                time,
+                creep_model,
             )| {
-                // The crack band is defined for the total-Lagrangian operator only.
+                // The crack band and generalised plane strain are defined for the
+                // total-Lagrangian operator only.
                 let model = if solver == "dynamic_relaxation" { "strength" } else { model };
+                let plane = if solver == "dynamic_relaxation" { "plane_strain" } else { plane };
+                // So are creep and ageing (the history is an eigenstress of its operator).
+                let time = if solver == "dynamic_relaxation" { "" } else { time };
                 // Explicit steps scale with dx²/Dh, and the seed's dynamic relaxation needs
                 // thousands of iterations per equilibrium: keep those runs short.
                 let days = if integrator == "explicit_euler" {
@@ -61,6 +74,9 @@ fn scene() -> impl Strategy<Value = Vec<String>> {
                     format!("mechanics.solver=\"{solver}\""),
                     format!("cracks.model=\"{model}\""),
                     format!("mechanics.interface_strain=\"{interface_strain}\""),
+                    format!("mechanics.plane=\"{plane}\""),
+                    format!("effects=[\"diffusion\", \"shrinkage\", \"cracking\"{time}]"),
+                    format!("creep.model=\"{creep_model}\""),
                 ]
             },
         )

@@ -29,6 +29,22 @@ fn save(preset: &str, path: &Path, extra: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Python reading a `/stats` scalar series of a collected `store` as (sim_time in s, value)
+/// pairs, with Rerun's reader.
+const SERIES_PY: &str = r#"
+def series(path):
+    df = store.reader(index="sim_time", contents=path).to_pandas()
+    t = [c for c in df.columns if "sim_time" in c][0]
+    v = [c for c in df.columns if "Scalars" in c][0]
+    out = []
+    for ti, vi in zip(df[t], df[v]):
+        if vi is None:
+            continue
+        vals = list(vi) if hasattr(vi, "__len__") else [vi]
+        out.append((ti.total_seconds() if hasattr(ti, "total_seconds") else float(ti), float(vals[0])))
+    return out
+"#;
+
 /// Reads `/sim/particles:humidity` of every recorded step: returns (step, values) pairs.
 fn read_humidity(path: &Path) -> Vec<(i64, Vec<f64>)> {
     let script = format!(
@@ -298,19 +314,8 @@ fn a_tidal_recording_carries_the_environments_humidity() {
 import json
 import rerun.experimental as rrx
 store = rrx.RrdReader({path:?}).stream().collect()
-env = store.reader(index="sim_time", contents="/stats/environment_humidity").to_pandas()
-mean = store.reader(index="sim_time", contents="/stats/mean_humidity").to_pandas()
-def series(df):
-    t = [c for c in df.columns if "sim_time" in c][0]
-    v = [c for c in df.columns if "Scalars" in c][0]
-    out = []
-    for ti, vi in zip(df[t], df[v]):
-        if vi is None:
-            continue
-        vals = list(vi) if hasattr(vi, "__len__") else [vi]
-        out.append((ti.total_seconds() if hasattr(ti, "total_seconds") else float(ti), float(vals[0])))
-    return out
-print(json.dumps({{"env": series(env), "mean": series(mean)}}))
+{SERIES_PY}
+print(json.dumps({{"env": series("/stats/environment_humidity"), "mean": series("/stats/mean_humidity")}}))
 "#,
         path = rrd.display().to_string()
     );
@@ -336,4 +341,55 @@ print(json.dumps({{"env": series(env), "mean": series(mean)}}))
     }
     assert!(wet > 20 && dry > 20, "{wet} wet and {dry} dry samples");
     assert!(mean.iter().all(|(_, h)| *h >= 0.75 - 1e-9 && *h <= 1.0 + 1e-9), "mean humidity left [0.75, 1]");
+}
+
+/// issue 15: the long pile's recording (`presets/pile.toml`), read back with Rerun's own reader:
+/// the age factors are Model Code 2010's at the recorded times (E(t)/E₂₈ = β_cc^0.5, f_t(t)/f_t,28
+/// = β_cc, β_cc = exp(0.25 (1 − √(28/t))), t = 7 days + the recorded time), and the recorded
+/// `stress_zz` of the last step balances the section (Σ σ_zz against Σ |σ_zz|, float32).
+#[test]
+fn a_long_pile_recording_carries_its_age_and_its_axial_stress() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("pile.rrd");
+    // Coarse and short, with the preset's own effects (not `SMALL`'s humidity alone).
+    let out = common::workbench()
+        .args(["--preset", "pile", "--quiet", "--save"])
+        .arg(&rrd)
+        .args(["--set", "geometry.dx_mm=2", "--set", "drying.t_end_days=3", "--set", "record.every=4"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    common::verify_rrd(&rrd);
+    let script = format!(
+        r#"
+import json
+import rerun.experimental as rrx
+from datafusion import col
+store = rrx.RrdReader({path:?}).stream().collect()
+{SERIES_PY}
+t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:stress_zz")).to_arrow_table()
+zz = [r for r in zip(*[t.column(i).to_pylist() for i in range(2)]) if r[1] is not None][-1][1]
+print(json.dumps({{"youngs": series("/stats/ageing/youngs_factor"), "strength": series("/stats/ageing/strength_factor"),
+                   "modulus": series("/stats/modulus_factor"), "zz": zz}}))
+"#,
+        path = rrd.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let youngs: Vec<(f64, f64)> = serde_json::from_value(v["youngs"].clone()).unwrap();
+    let strength: Vec<(f64, f64)> = serde_json::from_value(v["strength"].clone()).unwrap();
+    let modulus: Vec<(f64, f64)> = serde_json::from_value(v["modulus"].clone()).unwrap();
+    assert!(youngs.len() > 5 && youngs.len() == strength.len() && !modulus.is_empty(), "{v}");
+    for ((t, e), (_, f)) in youngs.iter().zip(&strength) {
+        let age = 7.0 + t / 86_400.0;
+        let beta = (0.25 * (1.0 - (28.0 / age).sqrt())).exp();
+        // Stored as f64 scalars; the recorded time is in whole nanoseconds.
+        assert!((e - beta.sqrt()).abs() < 1e-9 && (f - beta).abs() < 1e-9, "t = {t} s: {e}, {f} against β = {beta}");
+    }
+    // Creep makes the modulus the steps solve with softer than the aged one.
+    let (_, last_modulus) = modulus[modulus.len() - 1];
+    let (_, last_youngs) = youngs[youngs.len() - 1];
+    assert!(last_modulus < last_youngs, "{last_modulus} against {last_youngs}");
+    let zz: Vec<f64> = serde_json::from_value(v["zz"].clone()).unwrap();
+    let (sum, abs) = zz.iter().fold((0.0, 0.0), |(s, a), x| (s + x, a + x.abs()));
+    assert!(abs > 0.0 && sum.abs() < 1e-4 * abs, "axial force {sum} against Σ|σ_zz| {abs}");
 }

@@ -318,3 +318,36 @@ fn a_thousand_tides_stay_bounded_without_drift() {
     assert!(lo >= 0.75 - 1e-9 && hi <= 1.0 + 1e-9, "h left [0.75, 1]: [{lo}, {hi}]");
     assert!(drift < 1e-6, "the periodic state drifted by {drift}");
 }
+
+/// Issue 15: the cracking hard cases of a long pile — generalised plane strain, creep (the
+/// Kelvin chain, and the effective modulus on one case) and ageing on together, under the crack
+/// band — keep every invariant, the section's axial force and moments balanced at every step,
+/// and dissipate no more than cracking every damaged particle through would.
+#[test]
+fn the_long_pile_hard_cases_with_creep_and_ageing() {
+    let all = "effects=[\"diffusion\", \"shrinkage\", \"cracking\", \"creep\", \"ageing\"]";
+    let gps = "mechanics.plane=\"generalized_plane_strain\"";
+    for (preset, sets) in [
+        ("baseline", vec!["drying.alpha=1e-3"]),
+        ("C4", vec![]),
+        ("baseline", vec!["materials.itz.e_gpa=5", "materials.aggregate.e_gpa=72"]),
+        ("B4", vec!["aggregates.pa=0.4", "creep.model=\"effective_modulus\""]),
+        ("baseline", vec!["drying.start_age_days=1"]),
+    ] {
+        let sets: Vec<&str> = [COARSE, all, gps].into_iter().chain(sets).collect();
+        let (mut sim, c) =
+            common::run_checked(common::config(preset, &sets), &format!("{preset} {sets:?}"), false, 0.0);
+        assert!(c.damaged > 0, "{preset} {sets:?}: nothing softened");
+        let energy = sim.dissipated_energy_j_per_m().unwrap();
+        let m = &sim.config().materials;
+        let gf = m.mortar.fracture_energy_n_per_m.max(m.itz.fracture_energy_n_per_m);
+        // Each tooth dissipates what its drop releases, f_t(t)²/E''(t) against the 28-day
+        // f_t²/E (docs/model.md §5.3): the bound takes the end's modulus, the softest.
+        let last = sim.metrics();
+        let (modulus, strength) = (last.modulus_factor.unwrap(), last.strength_factor.unwrap());
+        assert!(modulus > 0.0 && modulus <= 1.5 && strength > 0.0, "{last:?}");
+        let bound = c.damaged as f64 * gf * sim.config().dx_m * strength.max(1.0).powi(2) / modulus.min(1.0);
+        println!("{preset} {sets:?}: {energy:.4} J/m, bound {bound:.4}; modulus {modulus:.3}, strength {strength:.3} of the 28-day");
+        assert!(energy > 0.0 && energy <= bound, "{preset} {sets:?}: {energy} J/m against at most {bound}");
+    }
+}

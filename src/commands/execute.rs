@@ -101,6 +101,15 @@ pub fn report(preset: &Preset, outcome: &RunOutcome, outputs: &Outputs) {
         c.mechanics_iterations as f64 / (c.mechanics_solves.max(1)) as f64,
         c.failure_checks
     );
+    if c.axial_corrections > 0 {
+        eprintln!("  {} corrections of the axial plane (generalised plane strain)", c.axial_corrections);
+    }
+    if c.history_steps > 0 || c.modulus_updates > 0 {
+        eprintln!(
+            "  {} steps of the material's history (creep, ageing), {} rebuilds of the operator for moving moduli",
+            c.history_steps, c.modulus_updates
+        );
+    }
     if let (Some(f), Some(n), Some(l), Some(d)) =
         (m.failed_fraction, m.crack_count, m.crack_length_mm, m.dominant_cracks)
     {

@@ -9,10 +9,11 @@ use serde::Serialize;
 use toml::Value;
 
 use super::schema::{DiffusivityKind, EnvironmentKind, ShapeKind};
+use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind};
+use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind, Plane};
 use crate::solver::meso::InclusionSurface;
 use crate::solver::{Effect, HumidityField};
 
@@ -37,6 +38,12 @@ pub enum Range {
     OneOf(fn() -> &'static [&'static str]),
     /// A list of distinct names of an enum.
     ListOf(fn() -> &'static [&'static str]),
+    /// A list of 1 to `max_len` numbers, each above `min` and at most `max`.
+    Reals {
+        min: f64,
+        max: f64,
+        max_len: usize,
+    },
 }
 
 /// One key of the schema.
@@ -98,6 +105,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("drying.diffusivity_h_c", real(0.0, 1.0, true, true), "Bažant–Najjar h_c: the humidity where D is halfway down"),
     key("drying.diffusivity_n", real(1.0, 64.0, false, false), "Bažant–Najjar n: how sharply D falls about h_c"),
     key("drying.wetting_diffusivity_ratio", real(0.0, 1000.0, true, false), "D while a particle wets over D while it dries (1: the same; docs/model.md §4.3)"),
+    key("drying.start_age_days", real(0.0, 10_000.0, true, false), "age of the concrete when drying starts (days): creep's loading age and where ageing starts (docs/model.md §5.2–5.3)"),
     key("drying.irreversible_fraction", real(0.0, 1.0, false, false), "share of the drying shrinkage that wetting does not take back (docs/model.md §5)"),
     // Environment (docs/model.md §4.2).
     key("environment.kind", Range::OneOf(variant_names::<EnvironmentKind>), "the surface's surroundings: a constant humidity, a tide, or a measured table"),
@@ -143,6 +151,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("numerics.picard_max_iterations", Range::Integer { min: 1, max: 10_000 }, "humidity-dependent diffusivity: Picard iterates per step at most"),
     // Mechanics (docs/model.md §5–6).
     key("mechanics.solver", Range::OneOf(variant_names::<MechanicsSolverKind>), "quasi-static solver"),
+    key("mechanics.plane", Range::OneOf(variant_names::<Plane>), "plane strain (ε_zz = 0, the seed's) or generalised plane strain (a long pile's slice: zero axial force and moments; total_lagrangian_cg)"),
     key("mechanics.tolerance", real(0.0, 0.1, true, false), "equilibrium: relative residual force"),
     key("mechanics.max_iterations", Range::Integer { min: 1, max: 100_000_000 }, "equilibrium: iteration budget per solve"),
     key("mechanics.coarse_blocks", Range::Integer { min: 0, max: 1000 }, "blocks across the disk in the CG coarse space (0: block-Jacobi only)"),
@@ -161,6 +170,12 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.min_length_mm", real(0.0, 1000.0, false, false), "a crack counts from this length of its skeleton (mm)"),
     key("cracks.dominant_length_mm", real(0.0, 1000.0, true, false), "a crack at least this long is dominant (mm)"),
+    // Creep and ageing (docs/model.md §5.2–5.3), with the `creep` and `ageing` effects.
+    key("creep.model", Range::OneOf(variant_names::<CreepModel>), "age-adjusted effective modulus or ageing Kelvin chain (docs/model.md §5.3)"),
+    key("creep.fcm_mpa", real(8.0, 150.0, false, false), "mean compressive strength f_cm of Model Code 2010's basic creep φ_bc (MPa)"),
+    key("creep.aging_coefficient", real(0.0, 1.0, true, false), "χ of the effective modulus E(t₀)/(1 + χ φ) (Trost–Bažant; effective_modulus)"),
+    key("creep.retardation_times_days", Range::Reals { min: 0.0, max: 1e6, max_len: 12 }, "the Kelvin chain's retardation times, increasing (days; kelvin_chain)"),
+    key("ageing.cement_s", real(0.0, 1.0, true, false), "the cement's s in Model Code 2010's β_cc(t) = exp(s (1 − √(28/t))): 0.20 rapid, 0.25 normal, 0.38 slow hardening"),
 ];
 
 /// The key at a dotted path.
@@ -239,6 +254,9 @@ impl fmt::Display for Range {
             Range::Text => write!(f, "a string"),
             Range::OneOf(names) => write!(f, "one of {}", quoted(names())),
             Range::ListOf(names) => write!(f, "a list of distinct names from {}", quoted(names())),
+            Range::Reals { min, max, max_len } => {
+                write!(f, "a list of 1 to {max_len} numbers, each {} < value ≤ {}", number(min), number(max))
+            }
         }
     }
 }
@@ -274,7 +292,7 @@ mod tests {
     #[test]
     fn enum_names_come_from_serde() {
         assert_eq!(variant_names::<KernelKind>(), ["wendland_c2", "cubic_spline"]);
-        assert_eq!(variant_names::<Effect>(), ["diffusion", "shrinkage", "cracking"]);
+        assert_eq!(variant_names::<Effect>(), ["diffusion", "shrinkage", "cracking", "creep", "ageing"]);
         assert_eq!(name_of(&Integrator::CrankNicolson), "crank_nicolson");
     }
 

@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 
 use toml::{Table, Value};
 
+use crate::solver::ageing::Ageing;
+use crate::solver::creep::BasicCreep;
 use crate::solver::diffusion::{DiffusionError, DiffusionOptions, DiffusivityModel, SurfaceExchange};
 use crate::solver::environment::{Environment, HumidityRecord, Tide};
 use crate::solver::failure::FailureOptions;
@@ -22,7 +24,9 @@ use crate::solver::materials::{Materials, PhaseMaterial};
 use crate::solver::mechanics::MechanicsOptions;
 use crate::solver::meso::{MesoConfig, MesoError};
 use crate::solver::units::{M_PER_MM, PA_PER_GPA, PA_PER_MPA, SECONDS_PER_DAY};
-use crate::solver::{Effects, FractureConfig, SetupError, Shape, SimulationConfig, StripConfig, TimeStepping};
+use crate::solver::{
+    CreepConfig, Effects, FractureConfig, SetupError, Shape, SimulationConfig, StripConfig, TimeStepping,
+};
 pub use schema::Scene;
 use schema::{DiffusivityKind, EnvironmentKind, ShapeKind};
 
@@ -356,6 +360,7 @@ impl Preset {
             },
             mechanics: MechanicsOptions {
                 solver: mech.solver,
+                plane: mech.plane,
                 tolerance: mech.tolerance,
                 max_iterations: mech.max_iterations as usize,
                 hourglass: mech.hourglass,
@@ -372,6 +377,13 @@ impl Preset {
             fracture: FractureConfig { model: s.cracks.model, teeth: s.cracks.teeth as usize },
             min_crack_length_m: M_PER_MM * s.cracks.min_length_mm,
             dominant_crack_length_m: M_PER_MM * s.cracks.dominant_length_mm,
+            ageing: Ageing { start_age_days: s.drying.start_age_days, cement_s: s.ageing.cement_s },
+            creep: CreepConfig {
+                model: s.creep.model,
+                basic: BasicCreep { fcm_mpa: s.creep.fcm_mpa },
+                aging_coefficient: s.creep.aging_coefficient,
+                retardation_days: s.creep.retardation_times_days.clone(),
+            },
         }
     }
 }

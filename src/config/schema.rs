@@ -4,10 +4,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind};
+use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind, Plane};
 use crate::solver::meso::InclusionSurface;
 use crate::solver::{Effect, HumidityField};
 
@@ -35,6 +36,8 @@ pub struct Scene {
     pub numerics: Numerics,
     pub mechanics: MechanicsKeys,
     pub cracks: Cracks,
+    pub creep: CreepKeys,
+    pub ageing: AgeingKeys,
 }
 
 impl Scene {
@@ -66,6 +69,8 @@ impl Default for Scene {
             numerics: Numerics::default(),
             mechanics: MechanicsKeys::default(),
             cracks: Cracks::default(),
+            creep: CreepKeys::default(),
+            ageing: AgeingKeys::default(),
         }
     }
 }
@@ -183,6 +188,9 @@ pub struct Drying {
     pub irreversible_fraction: f64,
     /// D while a particle wets over D while it dries (docs/model.md §4.3).
     pub wetting_diffusivity_ratio: f64,
+    /// Age of the concrete when drying starts (days): the loading age of creep and the start
+    /// of ageing (docs/model.md §5.2–5.3).
+    pub start_age_days: f64,
 }
 
 /// `drying.diffusivity_model`: how D depends on humidity (docs/model.md §4.3).
@@ -212,7 +220,53 @@ impl Default for Drying {
             irreversible_fraction: 0.4,
             // No hysteresis: this concrete has no measured ratio (docs/model.md §4.3).
             wetting_diffusivity_ratio: 1.0,
+            // The seed does not say how long its disks cured; seven days of moist curing is
+            // common practice (assumed; docs/model.md §5.2).
+            start_age_days: 7.0,
         }
+    }
+}
+
+/// `[creep]`: how the cement phases creep, with the `creep` effect (docs/model.md §5.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CreepKeys {
+    pub model: CreepModel,
+    /// Mean compressive strength f_cm of Model Code 2010's basic creep (MPa).
+    pub fcm_mpa: f64,
+    /// χ of the age-adjusted effective modulus.
+    pub aging_coefficient: f64,
+    /// The Kelvin chain's retardation times (days).
+    pub retardation_times_days: Vec<f64>,
+}
+
+impl Default for CreepKeys {
+    fn default() -> Self {
+        CreepKeys {
+            model: CreepModel::KelvinChain,
+            // A C30/37 concrete's f_cm (MC2010 Table 5.1-2); the seed gives no compressive
+            // strength (assumed).
+            fcm_mpa: 38.0,
+            // Trost–Bažant's usual χ for long-term loads (Bažant 1972).
+            aging_coefficient: 0.8,
+            // One unit per decade (Bažant's practice), from 15 minutes to three years.
+            retardation_times_days: vec![0.01, 0.1, 1.0, 10.0, 100.0, 1000.0],
+        }
+    }
+}
+
+/// `[ageing]`: how stiffness and strength grow, with the `ageing` effect (docs/model.md §5.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgeingKeys {
+    /// The cement's coefficient s of β_cc(t) = exp(s (1 − √(28/t))).
+    pub cement_s: f64,
+}
+
+impl Default for AgeingKeys {
+    fn default() -> Self {
+        // Normal-hardening cement (MC2010 Table 5.1-9: 32.5 R, 42.5 N).
+        AgeingKeys { cement_s: 0.25 }
     }
 }
 
@@ -401,6 +455,7 @@ impl Default for Numerics {
 #[serde(deny_unknown_fields, default)]
 pub struct MechanicsKeys {
     pub solver: MechanicsSolverKind,
+    pub plane: Plane,
     pub tolerance: f64,
     pub max_iterations: u64,
     pub coarse_blocks: u64,
@@ -418,6 +473,9 @@ impl Default for MechanicsKeys {
     fn default() -> Self {
         MechanicsKeys {
             solver: MechanicsSolverKind::TotalLagrangianCg,
+            // The seed's plane strain; a long pile's slice is generalised plane strain
+            // (docs/model.md §6.1, README "Along the pile's axis").
+            plane: Plane::PlaneStrain,
             tolerance: 1e-4,
             max_iterations: 50_000,
             coarse_blocks: 32,

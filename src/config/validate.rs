@@ -8,10 +8,11 @@ use super::keys::{self, number, quoted, show, KeyInfo, Range, KEYS};
 use super::schema::Scene;
 use super::schema::{DiffusivityKind, EnvironmentKind, ShapeKind};
 use super::PresetError;
+use crate::solver::creep::{BasicCreep, CreepModel, KelvinChain};
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
-use crate::solver::mechanics::MechanicsSolverKind;
-use crate::solver::{Effect, HumidityField};
+use crate::solver::mechanics::{MechanicsSolverKind, Plane};
+use crate::solver::Effect;
 
 /// Flattens a table into dotted leaf paths (arrays are leaves).
 pub fn flatten(prefix: &str, table: &Table, out: &mut Vec<(String, Value)>) {
@@ -77,6 +78,22 @@ fn check_value(key: &str, info: &KeyInfo, v: &Value) -> Result<(), PresetError> 
                 return Err(out_of_range());
             }
         }
+        Range::Reals { min, max, max_len } => {
+            let Value::Array(items) = v else { return Err(wrong(info.range.to_string())) };
+            if items.is_empty() || items.len() > max_len {
+                return Err(out_of_range());
+            }
+            for item in items {
+                let x = match item {
+                    Value::Float(x) => *x,
+                    Value::Integer(i) => *i as f64,
+                    _ => return Err(wrong(info.range.to_string())),
+                };
+                if !(x.is_finite() && x > min && x <= max) {
+                    return Err(out_of_range());
+                }
+            }
+        }
         Range::ListOf(names) => {
             let Value::Array(items) = v else { return Err(wrong(info.range.to_string())) };
             let mut seen = Vec::new();
@@ -122,6 +139,8 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
     for (effect, needs, why) in [
         (Effect::Shrinkage, Effect::Diffusion, "the humidity drives it"),
         (Effect::Cracking, Effect::Shrinkage, "the stress drives it"),
+        (Effect::Creep, Effect::Shrinkage, "it relaxes the shrinkage stress"),
+        (Effect::Ageing, Effect::Shrinkage, "it stiffens what the stress acts on"),
     ] {
         if has(effect) && !has(needs) {
             let (e, n) = (keys::name_of(&effect), keys::name_of(&needs));
@@ -193,6 +212,29 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             "= \"crack_band\" (the default) needs mechanics.solver = \"total_lagrangian_cg\" (its damaged pairs are defined for that operator); with mechanics.solver = \"dynamic_relaxation\" set cracks.model = \"strength\" (allowed there: \"strength\")".into(),
         );
     }
+    let history = has(Effect::Creep) || has(Effect::Ageing);
+    if history && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
+        return invalid(
+            "effects",
+            "\"creep\" and \"ageing\" need mechanics.solver = \"total_lagrangian_cg\" (the history is an eigenstress of its operator; docs/model.md §5.2)".into(),
+        );
+    }
+    if has(Effect::Creep) && scene.creep.model == CreepModel::KelvinChain {
+        let basic = BasicCreep { fcm_mpa: scene.creep.fcm_mpa };
+        if let Err(e) = KelvinChain::fit(basic, scene.drying.start_age_days, &scene.creep.retardation_times_days) {
+            let message = e.to_string();
+            let message = message.strip_prefix("creep.retardation_times_days: ").unwrap_or(&message).to_string();
+            return invalid("creep.retardation_times_days", format!("= {message}"));
+        }
+    }
+    if scene.mechanics.plane == Plane::GeneralizedPlaneStrain
+        && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg
+    {
+        return invalid(
+            "mechanics.plane",
+            "= \"generalized_plane_strain\" needs mechanics.solver = \"total_lagrangian_cg\" (the seed's rate formulation has no σ_zz to balance); with mechanics.solver = \"dynamic_relaxation\" allowed: \"plane_strain\"".into(),
+        );
+    }
     let n = &scene.numerics;
     if n.dt_initial_s > n.dt_max_s {
         return invalid(
@@ -236,10 +278,11 @@ fn check_strip(scene: &Scene) -> Result<(), PresetError> {
             ),
         );
     }
-    if scene.effects.contains(&Effect::Diffusion) && scene.drying.field != HumidityField::Uniform {
+    if scene.effects.contains(&Effect::Diffusion) && !scene.drying.field.is_prescribed() {
         return invalid(
             "drying.field",
-            "a strip has no drying surface model (allowed with geometry.shape = \"strip\": \"uniform\")".into(),
+            "a strip has no drying surface model (allowed with geometry.shape = \"strip\": \"uniform\", \"step\")"
+                .into(),
         );
     }
     if scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
@@ -323,10 +366,10 @@ fn check_environment(scene: &Scene) -> Result<(), PresetError> {
             format!("is read by kind = \"constant\" only (this scene's kind is \"{kind}\")"),
         );
     }
-    if env.kind != EnvironmentKind::Constant && scene.drying.field == HumidityField::Uniform {
+    if env.kind != EnvironmentKind::Constant && scene.drying.field.is_prescribed() {
         return invalid(
             "environment.kind",
-            "drying.field = \"uniform\" falls to drying.h_boundary on its own (allowed: kind = \"constant\")".into(),
+            "a prescribed drying.field (\"uniform\", \"step\") goes to drying.h_boundary on its own (allowed: kind = \"constant\")".into(),
         );
     }
     let n = &scene.numerics;

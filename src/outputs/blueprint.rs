@@ -24,6 +24,8 @@ pub struct Layout {
     pub with_stress: bool,
     /// The scene computes cracks (a damage-and-cracks view and the crack plots).
     pub with_cracks: bool,
+    /// The scene ages or creeps (the plot of its moduli and strength).
+    pub with_time_dependence: bool,
     /// Half the side of the square every 2D view shows, centred on the disk (mm).
     pub half_extent_mm: f64,
 }
@@ -42,6 +44,7 @@ enum Needs {
     Always,
     Stress,
     Cracks,
+    TimeDependence,
 }
 
 /// The plots, one per unit, so that no series is flattened by another's scale.
@@ -73,7 +76,16 @@ const PLOTS: &[Plot] = &[
         series: &["/stats/radial_surface_share", "/stats/lattice_axis_share"],
         needs: Needs::Cracks,
     },
-    Plot { title: "Max principal stress (MPa)", series: &["/stats/max_principal_stress_mpa"], needs: Needs::Stress },
+    Plot {
+        title: "Max principal and axial stress (MPa)",
+        series: &["/stats/max_principal_stress_mpa", "/stats/max_axial_stress_mpa"],
+        needs: Needs::Stress,
+    },
+    Plot {
+        title: "Age and creep: over the 28-day value",
+        series: &["/stats/ageing/youngs_factor", "/stats/ageing/strength_factor", "/stats/modulus_factor"],
+        needs: Needs::TimeDependence,
+    },
     Plot { title: "Equilibria per step", series: &["/stats/mechanics/equilibria"], needs: Needs::Stress },
     Plot { title: "Solver iterations per step", series: &["/stats/mechanics/iterations"], needs: Needs::Stress },
     Plot { title: "Worst relative residual", series: &["/stats/mechanics/worst_residual"], needs: Needs::Stress },
@@ -129,6 +141,7 @@ pub fn build(layout: Layout) -> Result<DefaultBlueprint> {
             Needs::Always => true,
             Needs::Stress => layout.with_stress,
             Needs::Cracks => layout.with_cracks,
+            Needs::TimeDependence => layout.with_time_dependence,
         })
         .map(|p| TimeSeriesView::new(p.title).with_origin("/stats").with_contents(p.series.iter().copied()).into())
         .collect();

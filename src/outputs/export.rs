@@ -33,6 +33,8 @@ fn fields(sim: &Simulation) -> Vec<Field> {
         for (k, name) in ["stress_xx_mpa", "stress_yy_mpa", "stress_xy_mpa"].into_iter().enumerate() {
             out.push(Field { name, values: s.iter().map(|v| v[k] * MPA_PER_PA).collect() });
         }
+        // The axial stress: plane strain's held axis, or generalised plane strain's (docs/model.md §6.1).
+        out.push(Field { name: "stress_zz_mpa", values: m.stress_zz().iter().map(|v| v * MPA_PER_PA).collect() });
         out.push(Field {
             name: "max_principal_mpa",
             values: m.max_principal_stress().iter().map(|v| v * MPA_PER_PA).collect(),

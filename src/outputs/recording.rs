@@ -229,6 +229,7 @@ impl Observer for RerunObserver {
         let layout = Layout {
             with_stress: config.effects.contains(Effect::Shrinkage),
             with_cracks: config.effects.contains(Effect::Cracking),
+            with_time_dependence: config.effects.contains(Effect::Creep) || config.effects.contains(Effect::Ageing),
             half_extent_mm: (p.radius + p.dx) * MM_PER_M,
         };
         let layout = blueprint::build(layout)?;
@@ -321,6 +322,7 @@ impl Observer for RerunObserver {
                     .with_component_from_data("stress_xx", f32_column(s.iter().map(|v| v[0] * MPA_PER_PA)))
                     .with_component_from_data("stress_yy", f32_column(s.iter().map(|v| v[1] * MPA_PER_PA)))
                     .with_component_from_data("stress_xy", f32_column(s.iter().map(|v| v[2] * MPA_PER_PA)))
+                    .with_component_from_data("stress_zz", f32_column(m.stress_zz().iter().map(|v| v * MPA_PER_PA)))
                     .with_component_from_data(
                         "max_principal_stress",
                         f32_column(principal.iter().map(|v| v * MPA_PER_PA)),
@@ -377,6 +379,11 @@ impl Observer for RerunObserver {
             ("/stats/crack_spanning_tree_mm", metrics.crack_spanning_tree_mm),
             ("/stats/dominant_cracks", metrics.dominant_cracks.map(|c| c as f64)),
             ("/stats/max_principal_stress_mpa", metrics.max_principal_stress_mpa),
+            ("/stats/max_axial_stress_mpa", metrics.max_axial_stress_mpa),
+            ("/stats/axial_crack_share", metrics.axial_crack_share),
+            ("/stats/ageing/youngs_factor", metrics.youngs_factor),
+            ("/stats/ageing/strength_factor", metrics.strength_factor),
+            ("/stats/modulus_factor", metrics.modulus_factor),
             ("/stats/mechanics/equilibria", metrics.equilibria.map(|c| c as f64)),
             ("/stats/mechanics/iterations", metrics.mechanics_iterations.map(|c| c as f64)),
             ("/stats/mechanics/worst_residual", metrics.worst_residual),

@@ -34,6 +34,16 @@ pub struct SummaryStep {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_principal_stress_mpa: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_axial_stress_mpa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub axial_crack_share: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub youngs_factor: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strength_factor: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modulus_factor: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub damaged_fraction: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dissipated_energy_j_per_m: Option<f64>,
@@ -69,6 +79,11 @@ impl From<&StepMetrics> for SummaryStep {
             crack_spanning_tree_mm: m.crack_spanning_tree_mm,
             dominant_cracks: m.dominant_cracks,
             max_principal_stress_mpa: m.max_principal_stress_mpa,
+            max_axial_stress_mpa: m.max_axial_stress_mpa,
+            axial_crack_share: m.axial_crack_share,
+            youngs_factor: m.youngs_factor,
+            strength_factor: m.strength_factor,
+            modulus_factor: m.modulus_factor,
             damaged_fraction: m.damaged_fraction,
             dissipated_energy_j_per_m: m.dissipated_energy_j_per_m,
             cracked_fraction: m.cracked_fraction,
@@ -202,6 +217,9 @@ impl Observer for SummaryObserver {
                 "humidity_solves": c.humidity_solves,
                 "mechanics_solves": c.mechanics_solves,
                 "mechanics_iterations": c.mechanics_iterations,
+                "axial_corrections": c.axial_corrections,
+                "history_steps": c.history_steps,
+                "modulus_updates": c.modulus_updates,
                 "failure_checks": c.failure_checks,
                 "crack_analyses": c.crack_analyses,
             }),

@@ -1,10 +1,9 @@
 //! Particle failure (seed §3.3, eqs. 18–19; docs/model.md §7): a particle fails (η = 0) when its maximum
-//! principal stress exceeds the tensile strength of its phase. Aggregates never fail, and
+//! principal stress exceeds the tensile strength of its phase (the in-plane one in plane strain,
+//! the 3D one in generalised plane strain, §6.1). Aggregates never fail, and
 //! failure is irreversible.
 
 use rayon::prelude::*;
-
-use super::mechanics::max_principal;
 
 /// How many over-stressed particles fail per round.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,21 +18,17 @@ pub struct FailureOptions {
 }
 
 /// The particles to fail in this round: intact, breakable (`strength` is `Some`), with
-/// σ1 > σt, and within the band of the most critical.
-pub fn select(
-    stress: &[[f64; 3]],
-    intact: &[bool],
-    strength_pa: &[Option<f64>],
-    options: &FailureOptions,
-) -> Vec<usize> {
-    let ratios: Vec<(usize, f64)> = (0..stress.len())
+/// σ1 > σt (`principal`: each particle's largest principal stress σ1), and within the band of
+/// the most critical.
+pub fn select(principal: &[f64], intact: &[bool], strength_pa: &[Option<f64>], options: &FailureOptions) -> Vec<usize> {
+    let ratios: Vec<(usize, f64)> = (0..principal.len())
         .into_par_iter()
         .filter_map(|i| {
             let st = strength_pa[i]?;
             if !intact[i] {
                 return None;
             }
-            let ratio = max_principal(stress[i]) / st;
+            let ratio = principal[i] / st;
             (ratio > 1.0).then_some((i, ratio))
         })
         .collect();
@@ -48,14 +43,14 @@ mod tests {
 
     #[test]
     fn selects_within_the_band_and_never_aggregates() {
-        let stress = vec![[3e6, 0.0, 0.0], [2.5e6, 0.0, 0.0], [1.5e6, 0.0, 0.0], [9e6, 0.0, 0.0], [4e6, 0.0, 0.0]];
+        let stress = vec![3e6, 2.5e6, 1.5e6, 9e6, 4e6];
         let strength = vec![Some(2e6), Some(2e6), Some(2e6), None, Some(2e6)];
         let intact = vec![true, true, true, true, false];
         let one = FailureOptions { band: 0.0, max_rounds: 10 };
         assert_eq!(select(&stress, &intact, &strength, &one), vec![0]);
         let all = FailureOptions { band: 1.0, max_rounds: 10 };
         assert_eq!(select(&stress, &intact, &strength, &all), vec![0, 1]);
-        let none = vec![[1e6, 1e6, 0.0]; 5];
+        let none = vec![1e6; 5];
         assert!(select(&none, &intact, &strength, &all).is_empty());
     }
 }

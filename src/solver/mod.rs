@@ -8,8 +8,10 @@
 //! A new physics is one more [`Effect`]: its stage is built in [`Simulation::new`] only when
 //! the scene names it, and stepped in [`Simulation::step`].
 
+pub mod ageing;
 pub mod crack_measures;
 pub mod cracks;
+pub mod creep;
 pub mod diffusion;
 pub mod environment;
 pub mod failure;
@@ -28,8 +30,10 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
+use ageing::Ageing;
 use crack_measures::CrackShape;
 use cracks::CrackAnalysis;
+use creep::{BasicCreep, CreepModel, KelvinChain};
 use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport, SurfaceHumidity};
 use environment::{Environment, Side};
 use failure::FailureOptions;
@@ -51,11 +55,16 @@ pub enum Effect {
     Shrinkage,
     /// Failure of over-stressed particles and the cracks they form.
     Cracking,
+    /// Creep of the cement phases (docs/model.md §5.3).
+    Creep,
+    /// Stiffness and strength growing with the concrete's age (docs/model.md §5.2).
+    Ageing,
 }
 
 impl Effect {
     /// Every effect, in the order of docs/model.md §8.
-    pub const ALL: [Effect; 3] = [Effect::Diffusion, Effect::Shrinkage, Effect::Cracking];
+    pub const ALL: [Effect; 5] =
+        [Effect::Diffusion, Effect::Shrinkage, Effect::Cracking, Effect::Creep, Effect::Ageing];
 }
 
 /// The set of effects a scene computes. Only named effects are built and stepped.
@@ -85,6 +94,16 @@ pub enum HumidityField {
     /// The same humidity everywhere, falling linearly in time from h0 at t = 0 to h_b at the
     /// end: shrinkage without a gradient, for the fracture checks of docs/model.md §7.4.
     Uniform,
+    /// The same humidity everywhere, h_b from the first instant on: a shrinkage imposed at once
+    /// and held, for the creep checks of docs/model.md §5.3.
+    Step,
+}
+
+impl HumidityField {
+    /// Whether the humidity is prescribed, the same everywhere, instead of diffusing.
+    pub fn is_prescribed(self) -> bool {
+        self != HumidityField::Diffusion
+    }
 }
 
 /// The body a scene simulates (docs/model.md §1, §7.4).
@@ -192,6 +211,21 @@ pub struct SimulationConfig {
     pub min_crack_length_m: f64,
     /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
     pub dominant_crack_length_m: f64,
+    /// The concrete's age and how it ages (the start age serves creep too; docs/model.md §5.2).
+    pub ageing: Ageing,
+    /// How the cement phases creep, with `creep` (docs/model.md §5.3).
+    pub creep: CreepConfig,
+}
+
+/// The creep keys of a scene (docs/model.md §5.3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CreepConfig {
+    pub model: CreepModel,
+    pub basic: BasicCreep,
+    /// χ of the effective modulus.
+    pub aging_coefficient: f64,
+    /// The chain's retardation times (days).
+    pub retardation_days: Vec<f64>,
 }
 
 impl SimulationConfig {
@@ -255,6 +289,12 @@ pub struct StageCounts {
     pub humidity_solves: u64,
     pub mechanics_solves: u64,
     pub mechanics_iterations: u64,
+    /// Corrections of the axial plane in generalised plane strain (docs/model.md §6.1).
+    pub axial_corrections: u64,
+    /// Steps that advanced a material history (ageing, creep; §5.1), and rebuilds of the
+    /// operator because the cement's moduli moved.
+    pub history_steps: u64,
+    pub modulus_updates: u64,
     pub failure_checks: u64,
     pub crack_analyses: u64,
 }
@@ -281,6 +321,17 @@ pub struct StepMetrics {
     pub crack_spanning_tree_mm: Option<f64>,
     pub dominant_cracks: Option<usize>,
     pub max_principal_stress_mpa: Option<f64>,
+    /// The largest axial stress σ_zz (MPa), with `shrinkage` (docs/model.md §6.1).
+    pub max_axial_stress_mpa: Option<f64>,
+    /// Under generalised plane strain with `cracking`: the share of the damaged particles whose
+    /// first crack σ_zz drove (a crack across the pile's axis, §6.1; none: nothing damaged).
+    pub axial_crack_share: Option<f64>,
+    /// With `ageing`: the cement's E(t)/E₂₈ and f_t(t)/f_t,28 at this moment (docs/model.md §5.2).
+    pub youngs_factor: Option<f64>,
+    pub strength_factor: Option<f64>,
+    /// With `creep` or `ageing`: the modulus the last step solved with over E₂₈ — the effective
+    /// or incremental one (§5.3).
+    pub modulus_factor: Option<f64>,
     /// Share of the real particles with any damage (s < 1), and the energy the fracture law
     /// has dissipated so far per metre of thickness (J/m), with `cracking`.
     pub damaged_fraction: Option<f64>,
@@ -354,6 +405,8 @@ struct FractureState {
     tooth: Vec<u16>,
     /// Energy dissipated so far (J per m of thickness).
     dissipated_j_per_m: f64,
+    /// Particles whose first crack σ_zz drove (generalised plane strain, docs/model.md §6.1).
+    axial_first: usize,
 }
 
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
@@ -384,6 +437,10 @@ pub struct Simulation {
     crack_cache: Option<CachedCracks>,
     /// The equilibria of the last step.
     last_equilibria: Vec<SolveReport>,
+    /// The creep chain, with `creep` and `kelvin_chain` (docs/model.md §5.3).
+    chain: Option<KelvinChain>,
+    /// The time the mechanics' last step ended at (s): where the next one starts.
+    mechanics_time_s: f64,
     time_s: f64,
     step: u64,
     nominal_dt: f64,
@@ -495,6 +552,25 @@ impl Simulation {
             Some(f) => f.law_of.iter().map(|l| l.map(|l| f.laws[l as usize].strength_pa[0])).collect(),
             None => materials[..particles.n_real].iter().map(|m| m.tensile_strength_pa).collect(),
         };
+        let creeps = config.effects.contains(Effect::Creep);
+        let chain = if creeps && config.creep.model == CreepModel::KelvinChain {
+            let c = &config.creep;
+            Some(
+                KelvinChain::fit(c.basic, config.ageing.start_age_days, &c.retardation_days)
+                    .map_err(|e| SetupError::Invalid(e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        if let Some(m) = mechanics.as_mut() {
+            let ages = config.effects.contains(Effect::Ageing);
+            if creeps || ages {
+                // The cement phases age and creep; aggregates (and the ring's steel core) do not.
+                let cement = phases[..particles.n_real].iter().map(|&p| p != Phase::Aggregate).collect();
+                let units = chain.as_ref().map_or(0, |c| c.retardation_days.len());
+                m.set_time_dependence(cement, ages || chain.is_some(), units);
+            }
+        }
         let adjacency = config.effects.contains(Effect::Cracking).then(|| {
             NeighbourList::build(
                 &particles.x[..particles.n_real],
@@ -522,6 +598,8 @@ impl Simulation {
             adjacency,
             crack_cache: None,
             last_equilibria: Vec::new(),
+            chain,
+            mechanics_time_s: 0.0,
             time_s: 0.0,
             step: 0,
             nominal_dt,
@@ -529,6 +607,13 @@ impl Simulation {
             counts: StageCounts::default(),
             warnings: Vec::new(),
         };
+        if sim.chain.is_some() && sim.config.t_end_s / ageing::SECONDS_PER_DAY > creep::FIT_HORIZON_DAYS {
+            sim.warnings.push(format!(
+                "the creep chain is fitted to Model Code 2010 for loads held up to {} days; this run dries {:.0} days, so its later creep is the chain's extrapolation (docs/model.md §5.3)",
+                creep::FIT_HORIZON_DAYS,
+                sim.config.t_end_s / ageing::SECONDS_PER_DAY
+            ));
+        }
         sim.timings.setup = started.elapsed();
         Ok(sim)
     }
@@ -686,6 +771,18 @@ impl Simulation {
             .mechanics
             .as_ref()
             .map(|m| m.max_principal_stress().into_iter().fold(f64::NEG_INFINITY, f64::max) * units::MPA_PER_PA);
+        let max_axial_stress_mpa = self
+            .mechanics
+            .as_ref()
+            .map(|m| m.stress_zz().iter().copied().fold(f64::NEG_INFINITY, f64::max) * units::MPA_PER_PA);
+        let axial_crack_share = match (self.fracture.as_ref(), self.mechanics.as_ref()) {
+            (Some(f), Some(m)) if m.plane() == mechanics::Plane::GeneralizedPlaneStrain => {
+                let damaged = f.tooth.iter().filter(|&&t| t > 0).count();
+                (damaged > 0).then(|| f.axial_first as f64 / damaged as f64)
+            }
+            _ => None,
+        };
+        let ages = self.config.effects.contains(Effect::Ageing);
         let n_real = self.particles.n_real as f64;
         let failed = self.mechanics.as_ref().map(|m| m.intact().iter().filter(|&&ok| !ok).count());
         let cracks = self.cracks();
@@ -726,6 +823,15 @@ impl Simulation {
             crack_spanning_tree_mm,
             dominant_cracks,
             max_principal_stress_mpa,
+            max_axial_stress_mpa,
+            axial_crack_share,
+            youngs_factor: ages.then(|| self.config.ageing.youngs_factor(self.config.ageing.age_days(self.time_s))),
+            strength_factor: ages.then(|| self.strength_factor(self.time_s)),
+            modulus_factor: self
+                .mechanics
+                .as_ref()
+                .filter(|_| ages || self.config.effects.contains(Effect::Creep))
+                .map(|m| m.modulus_factor()),
             damaged_fraction,
             dissipated_energy_j_per_m,
             cracked_fraction,
@@ -831,9 +937,12 @@ impl Simulation {
         self.time_s =
             if (target - self.time_s - dt).abs() <= 1e-9 * target.max(1.0) { target } else { self.time_s + dt };
         self.step += 1;
-        if self.config.humidity_field == HumidityField::Uniform && self.config.effects.contains(Effect::Diffusion) {
+        if self.config.humidity_field.is_prescribed() && self.config.effects.contains(Effect::Diffusion) {
             let c = &self.config;
-            let h = c.h0 + (c.h_boundary - c.h0) * (self.time_s / c.t_end_s).min(1.0);
+            let h = match c.humidity_field {
+                HumidityField::Step => c.h_boundary,
+                _ => c.h0 + (c.h_boundary - c.h0) * (self.time_s / c.t_end_s).min(1.0),
+            };
             self.humidity.iter_mut().for_each(|x| *x = h);
         }
         let (equilibria, newly_failed, fracture) = self.step_mechanics();
@@ -850,11 +959,57 @@ impl Simulation {
         })
     }
 
+    /// The cement's modulus over its 28-day one for the mechanics' step from `t0_s` to `t1_s`,
+    /// and the creep chain's coefficients for it (docs/model.md §5.2–5.3): the age-adjusted
+    /// effective modulus E(t₀)/(1 + χ φ(t₁, t₀)); or the incremental modulus of the rate form,
+    /// 1/E'' = 1/E(t_mid) + Σ_μ (1 − λ_μ) c_μ(t_mid); or E(t_mid) with ageing alone; else 1.
+    fn step_law(&self, t0_s: f64, t1_s: f64) -> (f64, Option<creep::ChainStep>) {
+        let c = &self.config;
+        let ageing = c.effects.contains(Effect::Ageing).then_some(&c.ageing);
+        let youngs_at = |age: f64| ageing.map_or(1.0, |a| a.youngs_factor(age));
+        let (age0, age1) = (c.ageing.age_days(t0_s), c.ageing.age_days(t1_s));
+        if c.effects.contains(Effect::Creep) && c.creep.model == CreepModel::EffectiveModulus {
+            let start = c.ageing.start_age_days;
+            let factor = creep::effective_modulus_factor(&c.creep.basic, c.creep.aging_coefficient, age1, start);
+            return (youngs_at(start) * factor, None);
+        }
+        let mid = 0.5 * (age0 + age1);
+        match &self.chain {
+            Some(chain) => {
+                let step = chain.step(age0, age1 - age0);
+                let compliance = 1.0 / youngs_at(mid) + step.instant.iter().sum::<f64>();
+                (1.0 / compliance, Some(step))
+            }
+            None => (youngs_at(mid), None),
+        }
+    }
+
+    /// The cement's tensile strength over its 28-day one at `t_s`, with `ageing` (else 1).
+    fn strength_factor(&self, t_s: f64) -> f64 {
+        let c = &self.config;
+        if c.effects.contains(Effect::Ageing) {
+            c.ageing.strength_factor(c.ageing.age_days(t_s))
+        } else {
+            1.0
+        }
+    }
+
     /// Quasi-static mechanics after a humidity change (docs/model.md §6): re-solve if the shrinkage
     /// strain moved by more than its tolerance, then, with `cracking`, fail over-stressed
     /// particles and re-solve until none fails (or the round budget is spent, a warning).
     fn step_mechanics(&mut self) -> (Vec<SolveReport>, usize, FractureStep) {
+        let (modulus_factor, chain_step) = self.step_law(self.mechanics_time_s, self.time_s);
+        let strength_factor = self.strength_factor(self.time_s);
+        self.mechanics_time_s = self.time_s;
         let Some(m) = self.mechanics.as_mut() else { return (Vec::new(), 0, FractureStep::default()) };
+        let t_begin = Instant::now();
+        if m.begin_step(modulus_factor, chain_step) {
+            self.counts.modulus_updates += 1;
+        }
+        if m.has_history() {
+            self.counts.history_steps += 1;
+        }
+        self.timings.mechanics += t_begin.elapsed();
         let mut fracture_step = FractureStep::default();
         let mut reports = Vec::new();
         let t0 = Instant::now();
@@ -875,6 +1030,7 @@ impl Simulation {
         let record = |r: SolveReport, what: &str, warnings: &mut Vec<String>, counts: &mut StageCounts| {
             counts.mechanics_solves += 1;
             counts.mechanics_iterations += r.iterations as u64;
+            counts.axial_corrections += r.axial_corrections as u64;
             if !r.converged {
                 warnings.push(format!(
                     "step {step}: equilibrium {what} not reached after {} iterations (relative residual {:.2e})",
@@ -897,7 +1053,13 @@ impl Simulation {
             loop {
                 let t1 = Instant::now();
                 self.counts.failure_checks += 1;
-                let mut failing = failure::select(m.stress(), m.intact(), &self.strength_pa, &self.config.failure);
+                let mut principal = m.max_principal_stress();
+                if strength_factor != 1.0 {
+                    // The strength ages (docs/model.md §5.2): the saw-tooth's strengths are the
+                    // 28-day ones, so the stress is measured against them scaled.
+                    principal.iter_mut().for_each(|p| *p /= strength_factor);
+                }
+                let mut failing = failure::select(&principal, m.intact(), &self.strength_pa, &self.config.failure);
                 // A softening particle that the cracks around it have cut off (it has no
                 // gradient left) can carry nothing more: it has cracked through.
                 let fracture = self.fracture.as_ref().expect("cracking builds the fracture state");
@@ -937,7 +1099,7 @@ impl Simulation {
                 let fracture = self.fracture.as_mut().expect("cracking builds the fracture state");
                 let volume = self.particles.dx * self.particles.dx;
                 if rounds == 1 {
-                    let peak = failing.iter().map(|&i| mechanics::max_principal(m.stress()[i])).reduce(f64::max);
+                    let peak = failing.iter().map(|&i| principal[i] * strength_factor).reduce(f64::max);
                     fracture_step.first_round_peak_pa = peak;
                 }
                 fracture_step.events += failing_count;
@@ -945,8 +1107,11 @@ impl Simulation {
                 for &i in &released {
                     let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles soften") as usize];
                     let k = fracture.tooth[i] as usize;
-                    let youngs = self.materials[i].youngs_modulus_pa;
-                    fracture.dissipated_j_per_m += law.remaining_energy_density(k, youngs) * volume;
+                    // Breakable particles are cement: their modulus and strength age and creep
+                    // (docs/model.md §5.2), and each tooth's energy goes as f_t²/E.
+                    let youngs = modulus_factor * self.materials[i].youngs_modulus_pa;
+                    fracture.dissipated_j_per_m +=
+                        law.remaining_energy_density(k, youngs) * strength_factor.powi(2) * volume;
                     fracture.tooth[i] = law.teeth() as u16;
                     self.strength_pa[i] = None;
                     changes.push((i, 0.0));
@@ -955,8 +1120,11 @@ impl Simulation {
                 for &i in &failing {
                     let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles fail") as usize];
                     let k = fracture.tooth[i] as usize;
-                    let youngs = self.materials[i].youngs_modulus_pa;
-                    let sigma1 = mechanics::max_principal(m.stress()[i]);
+                    let youngs = modulus_factor * self.materials[i].youngs_modulus_pa;
+                    let sigma1 = principal[i] * strength_factor;
+                    if k == 0 && m.axial_governs(i) {
+                        fracture.axial_first += 1;
+                    }
                     fracture.dissipated_j_per_m += law.drop_energy_density(k, sigma1, youngs) * volume;
                     fracture.tooth[i] += 1;
                     self.strength_pa[i] = law.strength_pa.get(k + 1).copied();
@@ -975,10 +1143,14 @@ impl Simulation {
                     // An inexact round is expected to stop short; only count its work.
                     self.counts.mechanics_solves += 1;
                     self.counts.mechanics_iterations += r.iterations as u64;
+                    self.counts.axial_corrections += r.axial_corrections as u64;
                 }
                 reports.push(r);
             }
         }
+        let t_end = Instant::now();
+        m.end_step();
+        self.timings.mechanics += t_end.elapsed();
         self.warnings.extend(warnings);
         self.last_equilibria = reports.clone();
         (reports, newly_failed, fracture_step)
@@ -1056,5 +1228,5 @@ fn fracture_state(
         };
         law_of.push(Some(index as u16));
     }
-    Ok(FractureState { laws, law_of, tooth: vec![0; n], dissipated_j_per_m: 0.0 })
+    Ok(FractureState { laws, law_of, tooth: vec![0; n], dissipated_j_per_m: 0.0, axial_first: 0 })
 }

@@ -202,6 +202,12 @@ pub fn run_checked(
             for (k, s) in mech.stress().iter().enumerate() {
                 assert!(s.iter().all(|v| v.is_finite()), "{label}: stress of particle {k} not finite");
             }
+            assert!(mech.stress_zz().iter().all(|v| v.is_finite()), "{label}: σ_zz not finite");
+            // Generalised plane strain: the section's axial force and moments balanced.
+            if let Some(imbalance) = mech.axial_imbalance() {
+                let tolerance = sim.config().mechanics.tolerance;
+                assert!(imbalance <= tolerance, "{label}: axial imbalance {imbalance} at step {}", m.step);
+            }
             for (u, ok) in mech.displacement().iter().zip(mech.intact()) {
                 assert!(u[0].is_finite() && u[1].is_finite(), "{label}: displacement not finite");
                 if *ok {

@@ -146,6 +146,7 @@ impl EquilibriumSolver for ConjugateGradient {
             relative_residual: if b_norm > 0.0 { report.residual / b_norm } else { 0.0 },
             kinetic_energy: 0.0,
             converged: report.converged,
+            axial_corrections: 0,
         }
     }
 

@@ -30,9 +30,11 @@ macro_rules! exactly {
     ($len:expr; $($v:ident),+) => { $(let $v = &$v[..$len];)+ };
 }
 
+mod axial;
 mod cg;
 mod coarse;
 mod dynamic_relaxation;
+mod history;
 mod lattice;
 mod total_lagrangian;
 mod visibility;
@@ -40,10 +42,13 @@ mod visibility;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::creep::ChainStep;
 use super::geometry::{LatticeFrame, ParticleSet};
 use super::kernel::Kernel;
 use super::materials::PhaseMaterial;
 use super::neighbours::NeighbourList;
+use axial::AxialPlane;
+use history::History;
 use total_lagrangian::{PairActivity, TotalLagrangian};
 use visibility::Visibility;
 
@@ -78,10 +83,27 @@ pub enum InterfaceStrain {
     Kernel,
 }
 
+/// What the slice does along the pile's axis (docs/model.md §6.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Plane {
+    /// ε_zz = 0 (the seed's): the axis is held, and drying pulls along it.
+    PlaneStrain,
+    /// ε_zz = ε₀ + κ_x x + κ_y y with zero axial force and moments: a slice of a long pile free
+    /// to shorten and bend; the failure check uses the principal stresses in 3D.
+    GeneralizedPlaneStrain,
+}
+
+/// Fixed-point corrections of the axial plane in one equilibrium solve, at most; each costs
+/// one warm-started in-plane solve (measured: 2–4 on D1, docs/model.md §6.1).
+const AXIAL_MAX_CORRECTIONS: usize = 50;
+
 /// Numerical options of the mechanics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MechanicsOptions {
     pub solver: MechanicsSolverKind,
+    /// Plane strain or generalised plane strain.
+    pub plane: Plane,
     /// Equilibrium is reached when ‖f_s − K u‖₂ ≤ tolerance · ‖f_s‖₂ (relative residual force).
     pub tolerance: f64,
     /// Iteration budget of one equilibrium solve.
@@ -116,6 +138,9 @@ pub struct SolveReport {
     /// Kinetic energy at the end (dynamic relaxation only; 0 for CG), J per m of thickness.
     pub kinetic_energy: f64,
     pub converged: bool,
+    /// Corrections of the axial plane (generalised plane strain; 0 otherwise), each one more
+    /// in-plane solve, counted in `iterations`.
+    pub axial_corrections: usize,
 }
 
 /// Which terms of the energy's gradient ∂Π/∂u one application of the operator includes.
@@ -194,8 +219,12 @@ struct PairGeometry {
 /// Per-particle material state the operators read.
 struct Materials {
     elastic: Vec<Elastic>,
-    /// σ_s = 3Kα(h0 − h) (Pa).
+    /// The isotropic in-plane eigenstress (Pa): σ_s = 3Kα(h0 − h), and λ ε_zz in generalised
+    /// plane strain.
     shrinkage_stress: Vec<f64>,
+    /// The in-plane eigenstress [xx, yy, xy] (Pa) of a material history (ageing, creep;
+    /// docs/model.md §5.2), which then holds the shrinkage too.
+    eigenstress: Option<Vec<[f64; 3]>>,
 }
 
 /// What every equilibrium solver works on: the fixed geometry and materials, the shrinkage
@@ -297,6 +326,20 @@ pub struct Mechanics {
     shrinkage_strain: Vec<f64>,
     /// Stress [xx, yy, xy] (Pa) of the last solve.
     stress: Vec<[f64; 3]>,
+    /// σ_zz (Pa) of the last solve.
+    stress_zz: Vec<f64>,
+    /// The axial plane, in generalised plane strain.
+    axial: Option<AxialPlane>,
+    /// The axial eigenstress (Pa) of each particle, damaged: 3Kα(h0 − h), or the history's.
+    eigen_zz: Vec<f64>,
+    /// Which particles age and creep (the cement phases), and their moduli's factor over the
+    /// 28-day ones in the present step (docs/model.md §5.2–5.3).
+    cement: Vec<bool>,
+    modulus_factor: f64,
+    /// Whether the moduli moved since the last solve.
+    moduli_moved: bool,
+    /// The material's history, when it ages or creeps in rate form.
+    history: Option<History>,
 }
 
 impl Mechanics {
@@ -357,8 +400,9 @@ impl Mechanics {
         }
         let tl = TotalLagrangian::new(&topo, options.hourglass, stencil, options.interface_strain);
         let base_youngs = topo.youngs.clone();
+        let axial = (options.plane == Plane::GeneralizedPlaneStrain).then(|| AxialPlane::new(&topo.pos));
         let model = Model {
-            mat: Materials { elastic: elastic.clone(), shrinkage_stress: vec![0.0; n] },
+            mat: Materials { elastic: elastic.clone(), shrinkage_stress: vec![0.0; n], eigenstress: None },
             density: materials.iter().map(|m| m.density_kg_m3).collect(),
             intact: vec![true; n],
             stiffness: vec![1.0; n],
@@ -383,7 +427,77 @@ impl Mechanics {
             base_youngs,
             shrinkage_strain: vec![0.0; n],
             stress: vec![[0.0; 3]; n],
+            stress_zz: vec![0.0; n],
+            axial,
+            eigen_zz: vec![0.0; n],
+            cement: vec![false; n],
+            modulus_factor: 1.0,
+            moduli_moved: false,
+            history: None,
         }
+    }
+
+    /// Marks the particles that age and creep (`cement`) and, with `incremental`, keeps the
+    /// material's history in rate form with `chain_units` Kelvin units per particle
+    /// (docs/model.md §5.2–5.3). Call before the first step.
+    pub fn set_time_dependence(&mut self, cement: Vec<bool>, incremental: bool, chain_units: usize) {
+        assert_eq!(cement.len(), self.model.topo.n);
+        self.cement = cement;
+        let n = self.model.topo.n;
+        self.history = incremental.then(|| History::new(n, chain_units));
+        if incremental {
+            self.model.mat.eigenstress = Some(vec![[0.0; 3]; n]);
+        }
+    }
+
+    /// Starts a step: the cement's moduli become `modulus_factor` times their 28-day ones (the
+    /// operator is rebuilt when that moves), and the creep history, if any, takes the step's
+    /// chain coefficients. Follow with [`Self::set_humidity`], the solves, and [`Self::end_step`].
+    /// Returns whether the moduli moved (and the operator was rebuilt).
+    pub fn begin_step(&mut self, modulus_factor: f64, chain: Option<ChainStep>) -> bool {
+        let moved = modulus_factor != self.modulus_factor;
+        if moved {
+            self.modulus_factor = modulus_factor;
+            let cement: Vec<usize> = (0..self.model.topo.n).filter(|&i| self.cement[i]).collect();
+            let changes: Vec<(usize, f64)> = cement.iter().map(|&i| (i, self.model.stiffness[i])).collect();
+            self.set_stiffness(&changes);
+            self.moduli_moved = true;
+        }
+        if let Some(h) = self.history.as_mut() {
+            h.begin(chain, &self.cement, &self.base_elastic);
+        }
+        moved
+    }
+
+    /// Whether the material keeps a history (ageing or creep in rate form).
+    pub fn has_history(&self) -> bool {
+        self.history.is_some()
+    }
+
+    /// Ends a step: the history takes the strain and stress the step reached.
+    pub fn end_step(&mut self) {
+        let Some(mut h) = self.history.take() else { return };
+        let m = &self.model;
+        for i in 0..m.topo.n {
+            if !(m.tl.active[i] && m.intact[i]) {
+                continue;
+            }
+            let g = m.tl.gradient_of(&m.topo, &self.u, i);
+            let ezz = self.axial.as_ref().map_or(0.0, |a| a.strain_at(m.topo.pos[i]));
+            let now = self.undamaged(i);
+            let eigen = h.eigenstress(i, &now, self.shrinkage_strain[i]);
+            let strain = [g[0], g[3], 0.5 * (g[1] + g[2]), ezz];
+            let creep = self.cement[i].then_some(&self.base_elastic[i]);
+            h.commit(i, strain, &now, eigen, self.shrinkage_strain[i], creep);
+        }
+        self.history = Some(h);
+    }
+
+    /// The undamaged elastic constants of particle i in the present step.
+    fn undamaged(&self, i: usize) -> Elastic {
+        let b = self.base_elastic[i];
+        let f = if self.cement[i] { self.modulus_factor } else { 1.0 };
+        Elastic { lambda: f * b.lambda, mu: f * b.mu, bulk: f * b.bulk }
     }
 
     /// Chooses which pairs damage weakens (the seed's rule by default).
@@ -465,23 +579,99 @@ impl Mechanics {
         (0..m.topo.n).map(|i| m.intact[i] && !m.tl.active[i]).collect()
     }
 
-    /// Maximum in-plane principal stress (Pa) of each particle.
+    /// σ_zz (Pa) of each particle at the last solve: under plane strain what holding the axis
+    /// takes, ν (σ_xx + σ_yy) + E ε_s; under generalised plane strain with the section's axial
+    /// strain (docs/model.md §6.1).
+    pub fn stress_zz(&self) -> &[f64] {
+        &self.stress_zz
+    }
+
+    /// The cement's modulus over its 28-day one in the present step (docs/model.md §5.2–5.3).
+    pub fn modulus_factor(&self) -> f64 {
+        self.modulus_factor
+    }
+
+    /// The plane the mechanics solves in.
+    pub fn plane(&self) -> Plane {
+        self.options.plane
+    }
+
+    /// The section's axial strain ε₀ at its centroid and its curvatures κ_x, κ_y (1/m), in
+    /// generalised plane strain.
+    pub fn axial_strain(&self) -> Option<[f64; 3]> {
+        self.axial.as_ref().map(|a| a.strain_and_curvatures())
+    }
+
+    /// The axial force and the two moments over the section's radius of gyration, relative to
+    /// the force the section would carry with its axis held (0 when balanced), in generalised
+    /// plane strain.
+    pub fn axial_imbalance(&self) -> Option<f64> {
+        self.axial.as_ref().map(|a| self.axial_resultants(a).relative())
+    }
+
+    /// The largest principal stress (Pa) of each particle, the one its failure is checked
+    /// with: in-plane under plane strain (the seed's), in 3D (the in-plane ones and σ_zz)
+    /// under generalised plane strain.
     pub fn max_principal_stress(&self) -> Vec<f64> {
-        self.stress.par_iter().map(|s| max_principal(*s)).collect()
+        let axial = self.axial.is_some();
+        self.stress
+            .par_iter()
+            .zip(self.stress_zz.par_iter())
+            .map(|(s, &zz)| if axial { max_principal(*s).max(zz) } else { max_principal(*s) })
+            .collect()
+    }
+
+    /// Whether σ_zz is the largest principal stress of particle i (generalised plane strain):
+    /// a crack there would open across the pile's axis.
+    pub fn axial_governs(&self, i: usize) -> bool {
+        self.axial.is_some() && self.stress_zz[i] > max_principal(self.stress[i])
+    }
+
+    /// The eigenstresses of particle i, damaged (docs/model.md §5.2, §6.1): the isotropic
+    /// in-plane one — the shrinkage's 3Kα(h0 − h) and, in generalised plane strain, the λ ε_zz
+    /// of the section's axial strain —, a history's in-plane tensor, and the axial one.
+    fn eigenstress(&self, i: usize) -> (f64, Option<[f64; 3]>, f64) {
+        let e = &self.model.mat.elastic[i];
+        let ezz = self.axial.as_ref().map_or(0.0, |a| a.strain_at(self.model.topo.pos[i]));
+        match &self.history {
+            None => {
+                let s = 3.0 * e.bulk * self.shrinkage_strain[i];
+                (s + e.lambda * ezz, None, s)
+            }
+            Some(h) => {
+                let s = self.model.stiffness[i];
+                let t = h.eigenstress(i, &self.undamaged(i), self.shrinkage_strain[i]);
+                (e.lambda * ezz, Some([s * t[0], s * t[1], s * t[2]]), s * t[3])
+            }
+        }
+    }
+
+    fn set_eigenstress(&mut self, i: usize) {
+        let (iso, tensor, zz) = self.eigenstress(i);
+        self.model.mat.shrinkage_stress[i] = iso;
+        if let (Some(t), Some(all)) = (tensor, self.model.mat.eigenstress.as_mut()) {
+            all[i] = t;
+        }
+        self.eigen_zz[i] = zz;
     }
 
     /// Sets σ_s = 3Kα(h0 − h) from the humidity of the real particles. Returns the largest
     /// change of α(h0 − h) since the last solve.
     pub fn set_humidity(&mut self, humidity: &[f64], h0: f64) -> f64 {
         let mut largest = 0.0f64;
-        let mat = &mut self.model.mat;
         for i in 0..self.model.topo.n {
             let strain = self.alpha[i] * (h0 - humidity[i]);
             self.shrinkage_strain[i] = strain;
-            mat.shrinkage_stress[i] = 3.0 * mat.elastic[i].bulk * strain;
             largest = largest.max((strain - self.solved_strain[i]).abs());
         }
+        self.refresh_eigenstress();
         largest
+    }
+
+    fn refresh_eigenstress(&mut self) {
+        for i in 0..self.model.topo.n {
+            self.set_eigenstress(i);
+        }
     }
 
     /// The free shrinkage α(h0 − h) of each particle as last set (a contraction when positive).
@@ -491,7 +681,8 @@ impl Mechanics {
 
     /// Whether the shrinkage moved enough since the last solve to need a new one.
     pub fn needs_solve(&self, largest_strain_change: f64) -> bool {
-        largest_strain_change > self.options.strain_tolerance
+        // A history or moving moduli change the stress whatever the shrinkage does.
+        largest_strain_change > self.options.strain_tolerance || self.history.is_some() || self.moduli_moved
     }
 
     /// Fails the given particles (η = 0): they and every pair touching them stop carrying
@@ -515,15 +706,21 @@ impl Mechanics {
                 m.intact[i] = false;
                 continue;
             }
+            let f = if self.cement[i] { self.modulus_factor } else { 1.0 };
             let b = self.base_elastic[i];
-            let e = Elastic { lambda: s * b.lambda, mu: s * b.mu, bulk: s * b.bulk };
+            let e = Elastic { lambda: s * f * b.lambda, mu: s * f * b.mu, bulk: s * f * b.bulk };
             m.mat.elastic[i] = e;
             m.topo.elastic[i] = e;
-            m.topo.youngs[i] = s * self.base_youngs[i];
+            m.topo.youngs[i] = s * f * self.base_youngs[i];
             m.tl.set_moduli(i, e.lambda, e.mu);
-            // σ_s = 3Kα(h0 − h) scales with K.
-            m.mat.shrinkage_stress[i] = 3.0 * e.bulk * self.shrinkage_strain[i];
         }
+        // σ_s = 3Kα(h0 − h) (and λ ε_zz) scale with the moduli.
+        for &(i, s) in changes {
+            if s > 0.0 {
+                self.set_eigenstress(i);
+            }
+        }
+        let m = &mut self.model;
         m.tl.rebuild(&m.topo, activity(&m.intact, &m.stiffness, m.visibility.as_ref()), Some(&touched));
         self.solver.on_failure(&self.model, &touched);
     }
@@ -543,9 +740,60 @@ impl Mechanics {
     /// failure rounds), never more than the options' budget.
     pub fn solve_capped(&mut self, max_iterations: usize) -> SolveReport {
         let cap = max_iterations.min(self.options.max_iterations);
-        let report = self.solver.solve(&self.model, &mut self.u, &mut self.stress, cap);
+        let mut report = self.solver.solve(&self.model, &mut self.u, &mut self.stress, cap);
+        self.update_stress_zz();
+        if self.axial.is_some() {
+            // The fixed point of the axial plane (docs/model.md §6.1): correct ε_zz from the
+            // section's resultants, re-solve in-plane, until the force and moments vanish.
+            let mut spent = report.iterations;
+            let mut corrections = 0;
+            loop {
+                let axial = self.axial.as_ref().expect("generalised plane strain");
+                let r = self.axial_resultants(axial);
+                if r.balanced(self.options.tolerance) {
+                    break;
+                }
+                if corrections == AXIAL_MAX_CORRECTIONS || spent >= cap {
+                    report.converged = false;
+                    break;
+                }
+                corrections += 1;
+                self.axial.as_mut().expect("generalised plane strain").correct(&r);
+                self.refresh_eigenstress();
+                let next = self.solver.solve(&self.model, &mut self.u, &mut self.stress, cap - spent);
+                spent += next.iterations;
+                report = SolveReport { iterations: spent, axial_corrections: corrections, ..next };
+                self.update_stress_zz();
+            }
+        }
         self.solved_strain.copy_from_slice(&self.shrinkage_strain);
+        self.moduli_moved = false;
         report
+    }
+
+    /// σ_zz of every particle from the present in-plane stress (0 where a particle carries
+    /// nothing).
+    fn update_stress_zz(&mut self) {
+        let m = &self.model;
+        let axial = self.axial.as_ref();
+        self.stress_zz = (0..m.topo.n)
+            .into_par_iter()
+            .map(|i| {
+                if !(m.tl.active[i] && m.intact[i]) {
+                    return 0.0;
+                }
+                let ezz = axial.map_or(0.0, |a| a.strain_at(m.topo.pos[i]));
+                let tensor = m.mat.eigenstress.as_ref().map_or([0.0; 3], |t| t[i]);
+                let eigen = (m.mat.shrinkage_stress[i], tensor, self.eigen_zz[i]);
+                axial::stress_zz(&m.mat.elastic[i], self.stress[i], ezz, eigen)
+            })
+            .collect();
+    }
+
+    fn axial_resultants(&self, axial: &AxialPlane) -> axial::Resultants {
+        let m = &self.model;
+        let carries: Vec<bool> = (0..m.topo.n).map(|i| m.tl.active[i] && m.intact[i]).collect();
+        axial.resultants(&m.topo.pos, &m.mat.elastic, &carries, &self.stress_zz, &self.shrinkage_strain, m.topo.volume)
     }
 }
 
@@ -565,6 +813,7 @@ mod tests {
     fn options() -> MechanicsOptions {
         MechanicsOptions {
             solver: MechanicsSolverKind::TotalLagrangianCg,
+            plane: Plane::PlaneStrain,
             tolerance: 1e-10,
             max_iterations: 20_000,
             hourglass: 1.0,

@@ -520,7 +520,10 @@ impl TotalLagrangian {
     /// out = the `terms` of ∂Π/∂u at u (see [`Terms`]).
     pub(super) fn apply(&self, topo: &Topology, mat: &Materials, u: &[[f64; 2]], terms: Terms, out: &mut [[f64; 2]]) {
         let (shrinkage, elastic) = (terms.shrinkage(), terms.elastic());
-        match self.lattice.as_ref().filter(|_| self.use_lattice) {
+        // A history's eigenstress (docs/model.md §5.2) is a full tensor, which only the per-pair
+        // form reads; it enters the load alone, computed once a solve.
+        let tensor_load = shrinkage && mat.eigenstress.is_some();
+        match self.lattice.as_ref().filter(|_| self.use_lattice && !tensor_load) {
             Some(grid) => self.apply_lattice(grid, topo, mat, u, shrinkage, elastic, out),
             None => self.apply_pairs(topo, mat, u, shrinkage, elastic, out),
         }
@@ -922,14 +925,18 @@ fn smallest_eigenvalue(m: [f64; 4]) -> f64 {
 }
 
 /// Plane-strain stress of particle i from its displacement gradient H (docs/model.md §5):
-/// σ = λ tr ε I + 2μ ε (+ σ_s I).
+/// σ = λ tr ε I + 2μ ε (+ σ_s I + the history's eigenstress, §5.2).
 #[inline]
 fn stress(mat: &Materials, i: usize, h: [f64; 4], shrinkage: bool) -> [f64; 3] {
     let e = &mat.elastic[i];
     let (exx, eyy, exy) = (h[0], h[3], 0.5 * (h[1] + h[2]));
     let tr = exx + eyy;
     let s = if shrinkage { mat.shrinkage_stress[i] } else { 0.0 };
-    [e.lambda * tr + 2.0 * e.mu * exx + s, e.lambda * tr + 2.0 * e.mu * eyy + s, 2.0 * e.mu * exy]
+    let t = match (&mat.eigenstress, shrinkage) {
+        (Some(t), true) => t[i],
+        _ => [0.0; 3],
+    };
+    [e.lambda * tr + 2.0 * e.mu * exx + s + t[0], e.lambda * tr + 2.0 * e.mu * eyy + s + t[1], 2.0 * e.mu * exy + t[2]]
 }
 
 /// The components of particle i of a structure-of-arrays field.

@@ -280,9 +280,16 @@ mod tests {
 /// σ_r = E' [ (1/R²) ∫₀ᴿ ε* r dr − (1/r²) ∫₀ʳ ε* r dr ],
 /// σ_θ = E' [ (1/R²) ∫₀ᴿ ε* r dr + (1/r²) ∫₀ʳ ε* r dr − ε* ].
 /// The integrals are tabulated once on a fine grid (Simpson's rule per cell).
+///
+/// The axial stress (docs/model.md §6.1): in plane strain σ_z = ν (σ_r + σ_θ) − E ε*; in
+/// generalised plane strain with zero axial force the section shortens by the mean ε*, and
+/// σ_z = E' [ (2/R²) ∫₀ᴿ ε* r dr − ε* ] (Timoshenko & Goodier §152, a long cylinder with free
+/// ends; σ_z = σ_r + σ_θ).
 #[derive(Clone, Debug)]
 pub struct RadialStress {
     radius: f64,
+    youngs: f64,
+    poisson: f64,
     e_prime: f64,
     /// ε* at the grid nodes and the running integral ∫₀ʳ ε* r dr.
     eigenstrain: Vec<f64>,
@@ -300,7 +307,14 @@ impl RadialStress {
             cumulative[k + 1] = cumulative[k] + dr / 6.0 * (f(a) + 4.0 * f(0.5 * (a + b)) + f(b));
         }
         let eigenstrain = (0..=n).map(|k| eigenstrain(k as f64 * dr)).collect();
-        RadialStress { radius, e_prime: youngs_modulus / (1.0 - poisson_ratio), eigenstrain, cumulative }
+        RadialStress {
+            radius,
+            youngs: youngs_modulus,
+            poisson: poisson_ratio,
+            e_prime: youngs_modulus / (1.0 - poisson_ratio),
+            eigenstrain,
+            cumulative,
+        }
     }
 
     fn interpolate(table: &[f64], radius: f64, r: f64) -> f64 {
@@ -323,6 +337,19 @@ impl RadialStress {
         };
         (self.e_prime * (total - inner), self.e_prime * (total + inner - eps))
     }
+
+    /// σ_z at radius r (Pa): with the axis held (plane strain, `free_axis` false) or free to
+    /// shorten with zero axial force (generalised plane strain).
+    pub fn axial(&self, r: f64, free_axis: bool) -> f64 {
+        let eps = Self::interpolate(&self.eigenstrain, self.radius, r);
+        if free_axis {
+            let total = self.cumulative[self.cumulative.len() - 1] / (self.radius * self.radius);
+            self.e_prime * (2.0 * total - eps)
+        } else {
+            let (sr, st) = self.stress(r);
+            self.poisson * (sr + st) - self.youngs * eps
+        }
+    }
 }
 
 #[cfg(test)]
@@ -336,6 +363,8 @@ mod stress_tests {
         for r in [0.0, 0.3, 0.9, 1.0] {
             let (sr, st) = uniform.stress(r);
             assert!(sr.abs() < 1e-12 && st.abs() < 1e-12);
+            // Held, the axis carries −E ε*; free, nothing.
+            assert!((uniform.axial(r, false) - 1e-3).abs() < 1e-12 && uniform.axial(r, true).abs() < 1e-12);
         }
         // ε* = r²: ∫₀ʳ ε* r dr = r⁴/4, so σ_r = E'(1/4 − r²/4), σ_θ = E'(1/4 + r²/4 − r²).
         let quad = RadialStress::new(1.0, 2.0, 0.5, |r| r * r);
@@ -343,6 +372,9 @@ mod stress_tests {
             let (sr, st) = quad.stress(r);
             assert!((sr - 4.0 * (0.25 - r * r / 4.0)).abs() < 1e-6, "{r}: {sr}");
             assert!((st - 4.0 * (0.25 + r * r / 4.0 - r * r)).abs() < 1e-6, "{r}: {st}");
+            // Free axis: σ_z = σ_r + σ_θ = E'(1/2 − r²).
+            assert!((quad.axial(r, true) - (sr + st)).abs() < 1e-6, "{r}");
+            assert!((quad.axial(r, true) - 4.0 * (0.5 - r * r)).abs() < 1e-6, "{r}");
         }
     }
 }
