@@ -15,7 +15,7 @@ use workbench::solver::creep::KelvinChain;
 use workbench::solver::{Simulation, SimulationConfig};
 
 /// The strip with a held shrinkage, no cracking, the given effects and keys; steps from 1 s
-/// growing 20 % a step to a day.
+/// growing 20 % a step to a day, each solved.
 fn strip(effects: &str, sets: &[&str]) -> SimulationConfig {
     let effects = format!("effects=[\"diffusion\", \"shrinkage\"{effects}]");
     let mut all = vec![
@@ -28,6 +28,9 @@ fn strip(effects: &str, sets: &[&str]) -> SimulationConfig {
         "numerics.dt_growth=1.2",
         "numerics.dt_max_s=86400",
         "mechanics.tolerance=1e-10",
+        // Every step solved: by default a step re-solves only once the stress has moved by
+        // `strain_tolerance`'s worth (docs/model.md §5.1).
+        "mechanics.strain_tolerance=0",
     ];
     all.extend_from_slice(sets);
     common::config("strip", &all)

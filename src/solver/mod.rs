@@ -1003,9 +1003,7 @@ impl Simulation {
         self.mechanics_time_s = self.time_s;
         let Some(m) = self.mechanics.as_mut() else { return (Vec::new(), 0, FractureStep::default()) };
         let t_begin = Instant::now();
-        if m.begin_step(modulus_factor, chain_step) {
-            self.counts.modulus_updates += 1;
-        }
+        m.begin_step(modulus_factor, chain_step);
         if m.has_history() {
             self.counts.history_steps += 1;
         }
@@ -1150,6 +1148,7 @@ impl Simulation {
         }
         let t_end = Instant::now();
         m.end_step();
+        self.counts.modulus_updates = m.modulus_updates();
         self.timings.mechanics += t_end.elapsed();
         self.warnings.extend(warnings);
         self.last_equilibria = reports.clone();

@@ -55,8 +55,9 @@ pub(super) struct Resultants {
     pub(super) force: [f64; 3],
     /// Σ V E b bᵀ, row-major.
     pub(super) stiffness: [f64; 9],
-    /// Σ V E (|ε_zz| + |ε_s|): the force the section would carry if its axial strain were held,
-    /// the scale the force is small against.
+    /// Σ V E |ε_zz| over the carrying particles plus the caller's reference for the shrinkage
+    /// (Σ V E₀ |ε_s|): about the force the section would carry if its axial strain were held, the
+    /// scale the force is small against.
     pub(super) scale: f64,
 }
 
@@ -111,10 +112,10 @@ impl AxialPlane {
         elastic: &[Elastic],
         carries: &[bool],
         szz: &[f64],
-        shrinkage: &[f64],
+        shrinkage_reference: f64,
         volume: f64,
     ) -> Resultants {
-        let mut r = Resultants { force: [0.0; 3], stiffness: [0.0; 9], scale: 0.0 };
+        let mut r = Resultants { force: [0.0; 3], stiffness: [0.0; 9], scale: shrinkage_reference };
         for i in 0..pos.len() {
             if !carries[i] {
                 continue;
@@ -127,7 +128,7 @@ impl AxialPlane {
                     r.stiffness[3 * k + l] += volume * youngs * b[k] * b[l];
                 }
             }
-            r.scale += volume * youngs * (self.strain_at(pos[i]).abs() + shrinkage[i].abs());
+            r.scale += volume * youngs * self.strain_at(pos[i]).abs();
         }
         r
     }
@@ -201,7 +202,8 @@ mod tests {
                 })
                 .collect()
         };
-        let r = plane.resultants(&pos, &elastic, &carries, &szz(&plane), &shrinkage, 1e-6);
+        let reference: f64 = shrinkage.iter().map(|s| 1e-6 * 25e9 * s.abs()).sum();
+        let r = plane.resultants(&pos, &elastic, &carries, &szz(&plane), reference, 1e-6);
         assert!(!r.balanced(1e-9));
         plane.correct(&r);
         for (i, s) in szz(&plane).iter().enumerate() {

@@ -87,6 +87,11 @@ impl History {
         self.step = step;
     }
 
+    /// The largest component of the present step's creep increment Δε''.
+    pub(super) fn largest_creep_increment(&self) -> f64 {
+        self.creep_increment.iter().flat_map(|d| d.iter()).fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+
     /// The effective eigenstress σ̃* of particle i for the present shrinkage `shrinkage` and the
     /// step's moduli `now` (undamaged).
     pub(super) fn eigenstress(&self, i: usize, now: &Elastic, shrinkage: f64) -> Tensor {

@@ -336,8 +336,13 @@ pub struct Mechanics {
     /// 28-day ones in the present step (docs/model.md §5.2–5.3).
     cement: Vec<bool>,
     modulus_factor: f64,
-    /// Whether the moduli moved since the last solve.
-    moduli_moved: bool,
+    /// What the history and moving moduli have changed since the last solve, as a strain (the
+    /// largest creep increment, the moduli's relative change times the largest shrinkage): with
+    /// the shrinkage's change, what decides a re-solve.
+    pending_strain: f64,
+    /// The step's modulus factor, applied at its first solve, and the rebuilds it has caused.
+    target_modulus_factor: f64,
+    modulus_updates: u64,
     /// The material's history, when it ages or creeps in rate form.
     history: Option<History>,
 }
@@ -432,7 +437,9 @@ impl Mechanics {
             eigen_zz: vec![0.0; n],
             cement: vec![false; n],
             modulus_factor: 1.0,
-            moduli_moved: false,
+            pending_strain: 0.0,
+            target_modulus_factor: 1.0,
+            modulus_updates: 0,
             history: None,
         }
     }
@@ -453,20 +460,36 @@ impl Mechanics {
     /// Starts a step: the cement's moduli become `modulus_factor` times their 28-day ones (the
     /// operator is rebuilt when that moves), and the creep history, if any, takes the step's
     /// chain coefficients. Follow with [`Self::set_humidity`], the solves, and [`Self::end_step`].
-    /// Returns whether the moduli moved (and the operator was rebuilt).
-    pub fn begin_step(&mut self, modulus_factor: f64, chain: Option<ChainStep>) -> bool {
-        let moved = modulus_factor != self.modulus_factor;
-        if moved {
-            self.modulus_factor = modulus_factor;
-            let cement: Vec<usize> = (0..self.model.topo.n).filter(|&i| self.cement[i]).collect();
-            let changes: Vec<(usize, f64)> = cement.iter().map(|&i| (i, self.model.stiffness[i])).collect();
-            self.set_stiffness(&changes);
-            self.moduli_moved = true;
-        }
+    /// The new moduli take effect at the step's first solve (a step that needs none keeps the
+    /// operator it has, so that many short steps do not rebuild it each).
+    pub fn begin_step(&mut self, modulus_factor: f64, chain: Option<ChainStep>) {
+        let largest = self.shrinkage_strain.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        self.pending_strain += (modulus_factor - self.modulus_factor).abs() / modulus_factor * largest;
+        self.target_modulus_factor = modulus_factor;
         if let Some(h) = self.history.as_mut() {
             h.begin(chain, &self.cement, &self.base_elastic);
+            self.pending_strain += h.largest_creep_increment();
         }
-        moved
+    }
+
+    /// Brings the cement's moduli to the step's (rebuilding the operator) if they differ;
+    /// returns whether they did.
+    fn apply_moduli(&mut self) -> bool {
+        if self.target_modulus_factor == self.modulus_factor {
+            return false;
+        }
+        self.modulus_factor = self.target_modulus_factor;
+        let changes: Vec<(usize, f64)> =
+            (0..self.model.topo.n).filter(|&i| self.cement[i]).map(|i| (i, self.model.stiffness[i])).collect();
+        self.set_stiffness(&changes);
+        self.refresh_eigenstress();
+        self.modulus_updates += 1;
+        true
+    }
+
+    /// How many times the moving moduli rebuilt the operator.
+    pub fn modulus_updates(&self) -> u64 {
+        self.modulus_updates
     }
 
     /// Whether the material keeps a history (ageing or creep in rate form).
@@ -681,8 +704,8 @@ impl Mechanics {
 
     /// Whether the shrinkage moved enough since the last solve to need a new one.
     pub fn needs_solve(&self, largest_strain_change: f64) -> bool {
-        // A history or moving moduli change the stress whatever the shrinkage does.
-        largest_strain_change > self.options.strain_tolerance || self.history.is_some() || self.moduli_moved
+        // Creep and moving moduli change the stress whatever the shrinkage does.
+        largest_strain_change.max(self.pending_strain) > self.options.strain_tolerance
     }
 
     /// Fails the given particles (η = 0): they and every pair touching them stop carrying
@@ -740,6 +763,7 @@ impl Mechanics {
     /// failure rounds), never more than the options' budget.
     pub fn solve_capped(&mut self, max_iterations: usize) -> SolveReport {
         let cap = max_iterations.min(self.options.max_iterations);
+        self.apply_moduli();
         let mut report = self.solver.solve(&self.model, &mut self.u, &mut self.stress, cap);
         self.update_stress_zz();
         if self.axial.is_some() {
@@ -767,7 +791,7 @@ impl Mechanics {
             }
         }
         self.solved_strain.copy_from_slice(&self.shrinkage_strain);
-        self.moduli_moved = false;
+        self.pending_strain = 0.0;
         report
     }
 
@@ -793,7 +817,11 @@ impl Mechanics {
     fn axial_resultants(&self, axial: &AxialPlane) -> axial::Resultants {
         let m = &self.model;
         let carries: Vec<bool> = (0..m.topo.n).map(|i| m.tl.active[i] && m.intact[i]).collect();
-        axial.resultants(&m.topo.pos, &m.mat.elastic, &carries, &self.stress_zz, &self.shrinkage_strain, m.topo.volume)
+        // The shrinkage's share of the scale counts every particle undamaged: in a body cracked
+        // to pieces little carries, and the force must still be small against what drying loads.
+        let reference: f64 =
+            (0..m.topo.n).map(|i| m.topo.volume * self.base_youngs[i] * self.shrinkage_strain[i].abs()).sum();
+        axial.resultants(&m.topo.pos, &m.mat.elastic, &carries, &self.stress_zz, reference, m.topo.volume)
     }
 }
 
