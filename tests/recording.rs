@@ -45,6 +45,16 @@ def series(path):
     return out
 "#;
 
+/// Saves a run of `preset` with exactly the `--set` values `sets` (not `SMALL`'s).
+fn save_with(preset: &str, path: &Path, sets: &[&str]) -> std::process::Output {
+    common::workbench()
+        .args(["--preset", preset, "--quiet", "--save"])
+        .arg(path)
+        .args(sets.iter().flat_map(|s| ["--set", s]))
+        .output()
+        .unwrap()
+}
+
 /// Reads `/sim/particles:humidity` of every recorded step: returns (step, values) pairs.
 fn read_humidity(path: &Path) -> Vec<(i64, Vec<f64>)> {
     let script = format!(
@@ -217,12 +227,7 @@ fn cracking_recording_has_damage_cracks_and_stress() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("C4.rrd");
     let sets = ["geometry.dx_mm=2", "drying.t_end_days=3", "record.every=4"];
-    let out = common::workbench()
-        .args(["--preset", "C4", "--quiet", "--save"])
-        .arg(&rrd)
-        .args(sets.iter().flat_map(|s| ["--set", s]))
-        .output()
-        .unwrap();
+    let out = save_with("C4", &rrd, &sets);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     common::verify_rrd(&rrd);
     let script = format!(
@@ -352,12 +357,7 @@ fn a_long_pile_recording_carries_its_age_and_its_axial_stress() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("pile.rrd");
     // Coarse and short, with the preset's own effects (not `SMALL`'s humidity alone).
-    let out = common::workbench()
-        .args(["--preset", "pile", "--quiet", "--save"])
-        .arg(&rrd)
-        .args(["--set", "geometry.dx_mm=2", "--set", "drying.t_end_days=3", "--set", "record.every=4"])
-        .output()
-        .unwrap();
+    let out = save_with("pile", &rrd, &["geometry.dx_mm=2", "drying.t_end_days=3", "record.every=4"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     common::verify_rrd(&rrd);
     let script = format!(

@@ -95,7 +95,7 @@ pub enum Plane {
 }
 
 /// Fixed-point corrections of the axial plane in one equilibrium solve, at most; each costs
-/// one warm-started in-plane solve (measured: 2–4 on D1, docs/model.md §6.1).
+/// one warm-started in-plane solve (measured: about one per solve on D1, docs/model.md §6.1).
 const AXIAL_MAX_CORRECTIONS: usize = 50;
 
 /// Numerical options of the mechanics.
@@ -479,10 +479,11 @@ impl Mechanics {
             return false;
         }
         self.modulus_factor = self.target_modulus_factor;
+        // Only the cement's moduli move: `set_stiffness` rebuilds the operator around them and
+        // gives them their eigenstress (the other particles' does not depend on the factor).
         let changes: Vec<(usize, f64)> =
             (0..self.model.topo.n).filter(|&i| self.cement[i]).map(|i| (i, self.model.stiffness[i])).collect();
         self.set_stiffness(&changes);
-        self.refresh_eigenstress();
         self.modulus_updates += 1;
         true
     }
