@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
 use workbench::commands::execute::{self, Outputs};
+use workbench::commands::reproduce::{self, Physics, ReproduceRequest};
 use workbench::commands::watch::{self, WatchRequest};
 use workbench::commands::{run_all, study};
 use workbench::config::{self, Preset};
@@ -123,9 +124,39 @@ enum Command {
         #[command(flatten)]
         common: BatchArgs,
     },
+    /// The 16 schemes over several random structures each: every run's metrics (runs.csv), the
+    /// trends with their 95 % intervals and the seed's statements checked (report.md), and the
+    /// seed's figures remade (docs/model.md §16). Started again with the same settings, it
+    /// resumes where it stopped.
+    Reproduce {
+        /// Random structures (seeds 1..N) per scheme [default: 5; 2 with --quick].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
+        seeds: Option<u32>,
+        /// Runs at the same time, all sharing the cores (default: one per core).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
+        jobs: Option<u16>,
+        /// The small study for CI: dx = 2 mm, 2 seeds, A1, B1, C1, C4 and D1 (under a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Output directory.
+        #[arg(long, value_name = "DIR", default_value = "recordings/reproduce")]
+        out: PathBuf,
+        /// Only these schemes, e.g. --only D1,D2,D3,D4.
+        #[arg(long, value_name = "NAME,...", value_delimiter = ',')]
+        only: Vec<String>,
+        /// Modelling choices to run the schemes under: defaults, strength (the seed's strength
+        /// law), exchange (surface exchange instead of the held surface).
+        #[arg(long, value_name = "NAME,...", value_delimiter = ',', default_value = "defaults")]
+        physics: Vec<String>,
+        /// Override a preset key in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[command(flatten)]
+        common: BatchArgs,
+    },
 }
 
-/// The options `study` and `run-all` share.
+/// The options `study`, `run-all` and `reproduce` share.
 #[derive(clap::Args, Debug)]
 struct BatchArgs {
     /// Replace earlier outputs.
@@ -191,6 +222,7 @@ fn run_once(args: &RunArgs, stop: &AtomicBool) -> Result<RunStatus> {
         summary: args.summary.clone(),
         export: args.export.clone(),
         png: args.png.clone(),
+        snapshots: None,
         force: args.force,
         quiet: args.quiet,
     };
@@ -288,6 +320,35 @@ fn main() -> ExitCode {
                 })
             })
         }
+        Some(Command::Reproduce {
+            seeds,
+            jobs,
+            quick,
+            out,
+            only,
+            physics,
+            set,
+            common: BatchArgs { force, presets_dir: dir, quiet },
+        }) => physics.iter().map(|p| Physics::parse(p)).collect::<Result<Vec<_>>>().and_then(|physics| {
+            // Check the sets here, so that a bad one is named before any run.
+            for s in &set {
+                config::parse_set(s)?;
+            }
+            let request = ReproduceRequest {
+                presets_dir: presets_dir(dir),
+                out_dir: out,
+                seeds,
+                jobs: jobs.map(usize::from),
+                quick,
+                only,
+                physics,
+                sets: set,
+                force,
+                quiet,
+            };
+            let result = reproduce::reproduce(&request, &|| stop.load(Ordering::SeqCst))?;
+            Ok(if result.missing > 0 { RunStatus::Interrupted } else { RunStatus::Completed })
+        }),
         None if cli.run.watch => run_watch(&cli.run, stop.clone()).map(|_| RunStatus::Completed),
         None => run_once(&cli.run, &stop),
     });

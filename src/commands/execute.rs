@@ -12,6 +12,7 @@ use crate::outputs::export::ExportObserver;
 use crate::outputs::picture::PictureObserver;
 use crate::outputs::progress::ProgressObserver;
 use crate::outputs::recording::{RerunObserver, SinkSpec};
+use crate::outputs::snapshots::{SnapshotObserver, SnapshotSpec};
 use crate::outputs::summary::SummaryObserver;
 use crate::outputs::{Observer, RunOutcome};
 use crate::solver::units::SECONDS_PER_DAY;
@@ -23,6 +24,8 @@ pub struct Outputs {
     pub summary: Option<PathBuf>,
     pub export: Option<PathBuf>,
     pub png: Option<PathBuf>,
+    /// The tiles and field measures `reproduce` keeps (docs/model.md §16).
+    pub snapshots: Option<SnapshotSpec>,
     /// Replace existing outputs.
     pub force: bool,
     /// No progress bar and no report.
@@ -54,6 +57,9 @@ pub fn execute(preset: &Preset, outputs: &Outputs, stop: &dyn Fn() -> bool) -> R
     }
     if let Some(path) = &outputs.png {
         observers.push(Box::new(PictureObserver::new(path.clone(), outputs.force)?));
+    }
+    if let Some(spec) = &outputs.snapshots {
+        observers.push(Box::new(SnapshotObserver::new(spec.clone())));
     }
     observers.push(Box::new(ProgressObserver::new(outputs.quiet)));
     let nothing =

@@ -4,13 +4,13 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use toml::Value;
 
+use super::batch::{run_batch, Spread};
 use super::execute::{self, Outputs};
 use crate::config::{self, Preset};
 use crate::outputs::atomic::write_atomically;
@@ -56,53 +56,18 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
         })
         .collect::<Result<_>>()?;
     let started = Instant::now();
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let jobs = request.jobs.unwrap_or(threads).clamp(1, presets.len().max(1));
-    // One pool of all the cores, shared by the runs in progress: each run's parallel loops
-    // split across whatever threads are free, so every core stays busy until the last run ends
-    // (with a pool per run, a core sat idle through the last run). A thread waiting inside one
-    // run may work on another's meanwhile, so a run's own start-to-end time depends on what ran
-    // beside it; the table gives its CG iterations as the cost that does not.
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-    let next = AtomicUsize::new(0);
-    let failed = AtomicBool::new(false);
     let done = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<Result<RunOutcome>>>> = presets.iter().map(|_| Mutex::new(None)).collect();
-    let worker = || -> Result<()> {
-        loop {
-            let k = next.fetch_add(1, Ordering::SeqCst);
-            if k >= presets.len() || stop() || failed.load(Ordering::SeqCst) {
-                return Ok(());
+    let (outcomes, spread) =
+        run_batch(presets.len(), request.jobs, stop, &|k| run_one(request, &presets[k], stop), &|k, outcome| {
+            if !request.quiet {
+                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                eprintln!("{}", progress_line(n, presets.len(), &presets[k].name, outcome));
             }
-            let preset = &presets[k];
-            let outcome = pool.install(|| run_one(request, preset, stop));
-            match &outcome {
-                Ok(o) if !request.quiet => {
-                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                    eprintln!("{}", progress_line(n, presets.len(), &preset.name, o));
-                }
-                Ok(_) => {}
-                Err(_) => failed.store(true, Ordering::SeqCst),
-            }
-            *slots[k].lock().expect("not poisoned") = Some(outcome);
-        }
-    };
-    if jobs == 1 {
-        worker()?;
-    } else {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..jobs).map(|_| scope.spawn(worker)).collect();
-            handles.into_iter().try_for_each(|h| h.join().expect("a run-all worker panicked"))
         })?;
-    }
-    let mut results = Vec::new();
-    for (preset, slot) in presets.iter().zip(slots) {
-        match slot.into_inner().expect("not poisoned") {
-            Some(Ok(outcome)) => results.push((preset.name.clone(), outcome)),
-            Some(Err(e)) => return Err(e),
-            None => {} // not started: interrupted
-        }
-    }
+    let Spread { jobs, threads } = spread;
+    // Runs never started (interrupted) are left out.
+    let results: Vec<(String, RunOutcome)> =
+        presets.iter().zip(outcomes).filter_map(|(p, o)| Some((p.name.clone(), o?))).collect();
     let md = markdown(&presets, &results, started.elapsed().as_secs_f64(), jobs, threads);
     write_atomically(&table, md.as_bytes())?;
     if !request.quiet {

@@ -12,6 +12,7 @@ pub mod export;
 pub mod picture;
 pub mod progress;
 pub mod recording;
+pub mod snapshots;
 pub mod summary;
 
 use std::time::Duration;

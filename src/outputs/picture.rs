@@ -31,32 +31,36 @@ const BLACK: [u8; 3] = [20, 20, 20];
 const FAILED: [u8; 3] = [210, 30, 30];
 const CRACK: [u8; 3] = [90, 0, 0];
 
-/// Where particles land in a panel: the disk fills the panel, each particle a square cell.
+/// Where particles land in a square panel of `panel` px: the disk fills it, each particle a
+/// square cell.
 struct Layout {
     radius_m: f64,
     cell: i64,
+    panel: usize,
+    top: usize,
 }
 
 impl Layout {
-    fn of(sim: &Simulation) -> Self {
+    fn of(sim: &Simulation, panel: usize, top: usize) -> Self {
         let p = sim.particles();
         // A turned lattice's cells reach |cos θ| + |sin θ| spacings along x and y: no gaps.
         let theta = p.frame.angle_rad();
         let reach = p.dx * (theta.cos().abs() + theta.sin().abs());
-        Layout { radius_m: p.radius, cell: ((reach / (2.0 * p.radius) * PANEL as f64).ceil() as i64).max(1) }
+        let cell = ((reach / (2.0 * p.radius) * panel as f64).ceil() as i64).max(1);
+        Layout { radius_m: p.radius, cell, panel, top }
     }
     /// Top-left corner of the cell of the particle at (x, y) in the panel starting at `left`.
     fn to_px(&self, x: f64, y: f64, left: usize) -> (i64, i64) {
-        let (r, span) = (self.radius_m, PANEL as f64 - self.cell as f64);
+        let (r, span) = (self.radius_m, self.panel as f64 - self.cell as f64);
         let u = (x + r) / (2.0 * r) * span;
         let v = (r - y) / (2.0 * r) * span;
-        (left as i64 + u.round() as i64, TITLE as i64 + v.round() as i64)
+        (left as i64 + u.round() as i64, self.top as i64 + v.round() as i64)
     }
 }
 
 /// The centre pixel of particle `i`'s cell in the humidity panel (column, row).
 pub fn humidity_pixel(sim: &Simulation, i: usize) -> (usize, usize) {
-    let layout = Layout::of(sim);
+    let layout = Layout::of(sim, PANEL, TITLE);
     let p = sim.particles();
     let (x, y) = layout.to_px(p.x[i], p.y[i], MARGIN);
     ((x + layout.cell / 2) as usize, (y + layout.cell / 2) as usize)
@@ -68,37 +72,17 @@ pub fn render(sim: &Simulation, title: &str) -> Vec<u8> {
     let mut canvas = Canvas::new(WIDTH, HEIGHT);
     let (hb, h0) = sim.config().humidity_scale();
     let p = sim.particles();
-    let layout = Layout::of(sim);
+    let layout = Layout::of(sim, PANEL, TITLE);
     let (cell, to_px) = (layout.cell, |x, y, left| layout.to_px(x, y, left));
     let left_a = MARGIN;
     let left_b = MARGIN + PANEL + MARGIN + BAR + BAR_LABELS + MARGIN;
-    let damage = sim.damage();
-    let humidity = sim.humidity().to_vec();
-    let phases = sim.phases().to_vec();
+    let humidity = sim.humidity();
     for i in 0..p.n_real {
         let c = colormap::humidity_color(humidity[i], hb, h0);
         let (x, y) = to_px(p.x[i], p.y[i], left_a);
         canvas.rect(x, y, cell, cell, [c[0], c[1], c[2]]);
-        let failed = damage.as_ref().is_some_and(|d| d[i] > 0.5);
-        let c = if failed {
-            FAILED
-        } else {
-            let c = colormap::phase_color(phases[i] as u8);
-            [c[0], c[1], c[2]]
-        };
-        let (x, y) = to_px(p.x[i], p.y[i], left_b);
-        canvas.rect(x, y, cell, cell, c);
     }
-    if let Some(cracks) = sim.cracks_cached() {
-        let half = cell / 2;
-        for crack in &cracks.cracks {
-            for &(a, b) in &crack.skeleton_links {
-                let (pa, pb) =
-                    (to_px(p.x[a as usize], p.y[a as usize], left_b), to_px(p.x[b as usize], p.y[b as usize], left_b));
-                canvas.line((pa.0 + half, pa.1 + half), (pb.0 + half, pb.1 + half), CRACK);
-            }
-        }
-    }
+    draw_cracks(&mut canvas, sim, &layout, left_b);
     // Colour bar: h0 at the top, h_b at the bottom.
     let bar_x = (MARGIN + PANEL + MARGIN) as i64;
     for k in 0..PANEL {
@@ -125,6 +109,67 @@ pub fn render(sim: &Simulation, title: &str) -> Vec<u8> {
         x += 18 + 8 * label.len() as i64 + 16;
     }
     canvas.rect(0, 0, WIDTH as i64, 1, WHITE);
+    canvas.px
+}
+
+/// The crack pattern over the phase map (damage > 0.5 red, the skeleton dark) into the panel
+/// of `layout` starting at column `left`.
+fn draw_cracks(canvas: &mut Canvas, sim: &Simulation, layout: &Layout, left: usize) {
+    let p = sim.particles();
+    let damage = sim.damage();
+    let phases = sim.phases();
+    let cell = layout.cell;
+    for i in 0..p.n_real {
+        let failed = damage.as_ref().is_some_and(|d| d[i] > 0.5);
+        let c = if failed {
+            FAILED
+        } else {
+            let c = colormap::phase_color(phases[i] as u8);
+            [c[0], c[1], c[2]]
+        };
+        let (x, y) = layout.to_px(p.x[i], p.y[i], left);
+        canvas.rect(x, y, cell, cell, c);
+    }
+    if let Some(cracks) = sim.cracks_cached() {
+        let half = cell / 2;
+        for crack in &cracks.cracks {
+            for &(a, b) in &crack.skeleton_links {
+                let (pa, pb) = (
+                    layout.to_px(p.x[a as usize], p.y[a as usize], left),
+                    layout.to_px(p.x[b as usize], p.y[b as usize], left),
+                );
+                canvas.line((pa.0 + half, pa.1 + half), (pb.0 + half, pb.1 + half), CRACK);
+            }
+        }
+    }
+}
+
+/// What a tile of the `reproduce` figures shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TileField {
+    /// The humidity field (the `--png` picture's colours).
+    Humidity,
+    /// The crack pattern over the phase map.
+    Cracks,
+}
+
+/// The current state as a `side` × `side` RGB tile, the disk filling it, no labels.
+pub fn tile(sim: &Simulation, side: usize, field: TileField) -> Vec<u8> {
+    let mut canvas = Canvas::new(side, side);
+    let layout = Layout::of(sim, side, 0);
+    match field {
+        TileField::Humidity => {
+            let (hb, h0) = sim.config().humidity_scale();
+            let p = sim.particles();
+            let humidity = sim.humidity();
+            for i in 0..p.n_real {
+                let c = colormap::humidity_color(humidity[i], hb, h0);
+                let (x, y) = layout.to_px(p.x[i], p.y[i], 0);
+                canvas.rect(x, y, layout.cell, layout.cell, [c[0], c[1], c[2]]);
+            }
+        }
+        TileField::Cracks => draw_cracks(&mut canvas, sim, &layout, 0),
+    }
     canvas.px
 }
 

@@ -192,6 +192,9 @@ impl Observer for SummaryObserver {
                     "surface_cracks": shape.surface_cracks,
                     "radial_surface_cracks": shape.radial_surface_cracks,
                     "surface_to_aggregate_cracks": shape.surface_to_aggregate_cracks,
+                    "dominant_cracks": shape.dominant_cracks,
+                    "dominant_touching_itz": shape.dominant_touching_itz,
+                    "dominant_skeleton_mm": shape.dominant_skeleton_m * 1e3,
                     "ring_through_cracks": shape.crossing_cracks,
                 }),
             );

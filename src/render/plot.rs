@@ -129,3 +129,108 @@ fn decade_label(d: f64) -> String {
         format!("1e{d:.0}")
     }
 }
+
+/// One mean with its interval on an error-bar panel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bar {
+    /// Which series (its colour, and a small offset along x).
+    pub series: usize,
+    /// Position along x (0, 1, …: the family's schemes).
+    pub x: usize,
+    pub mean: f64,
+    /// The interval's ends (equal to the mean where there is none).
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// One panel of the grid: a title, the x positions' labels and its bars.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BarPanel {
+    pub title: String,
+    pub x_labels: Vec<String>,
+    pub bars: Vec<Bar>,
+}
+
+/// Panels of means with their intervals, `columns` to a row, each on its own y range (its
+/// smallest and largest value written at the axis); a legend of the series below.
+pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str]) -> (usize, usize, Vec<u8>) {
+    const PW: usize = 230;
+    const PH: usize = 150;
+    const ML: usize = 64;
+    const MT: usize = 30;
+    const MB: usize = 34;
+    const GAP: usize = 16;
+    let colours: [[u8; 3]; 4] = [[31, 119, 180], [214, 39, 40], [44, 160, 44], [148, 103, 189]];
+    let (black, grey) = ([20, 20, 20], [215, 215, 215]);
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns);
+    let (cw, ch) = (ML + PW + GAP, MT + PH + MB);
+    let (w, h) = (columns * cw + GAP, rows * ch + 40);
+    let mut c = Canvas::new(w, h);
+    for (k, panel) in panels.iter().enumerate() {
+        let (left, top) = ((k % columns) * cw + ML, (k / columns) * ch + MT);
+        c.text(left as i64, top as i64 - 22, 1, &panel.title, black);
+        c.rect(left as i64, top as i64, PW as i64, 1, black);
+        c.rect(left as i64, (top + PH) as i64, PW as i64, 1, black);
+        c.rect(left as i64, top as i64, 1, PH as i64, black);
+        c.rect((left + PW) as i64, top as i64, 1, PH as i64 + 1, black);
+        let slots = panel.x_labels.len().max(1);
+        let slot_x = |x: usize, s: usize| {
+            let centre = left as f64 + (x as f64 + 0.5) / slots as f64 * PW as f64;
+            (centre + (s as f64 - 0.5 * (series.len().max(1) - 1) as f64) * 8.0).round() as i64
+        };
+        for (x, label) in panel.x_labels.iter().enumerate() {
+            c.text(slot_x(x, 0) - 4 * label.len() as i64, (top + PH + 8) as i64, 1, label, black);
+        }
+        let values: Vec<f64> = panel.bars.iter().flat_map(|b| [b.lo, b.hi, b.mean]).filter(|v| v.is_finite()).collect();
+        if values.is_empty() {
+            continue;
+        }
+        let (mut y0, mut y1) =
+            values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        if y1 - y0 <= 1e-12 * y1.abs().max(1e-300) {
+            (y0, y1) = (y0 - 0.5 * y0.abs().max(1e-12), y1 + 0.5 * y1.abs().max(1e-12));
+        }
+        let pad = 0.08 * (y1 - y0);
+        let (y0, y1) = (y0 - pad, y1 + pad);
+        let to_y = |v: f64| (top as f64 + (1.0 - (v - y0) / (y1 - y0)) * PH as f64).round() as i64;
+        for frac in [0.25, 0.5, 0.75] {
+            c.rect(left as i64 + 1, (top as f64 + frac * PH as f64) as i64, PW as i64 - 1, 1, grey);
+        }
+        for (v, y) in [(y1, top as i64), (y0, (top + PH) as i64 - 8)] {
+            c.text(left as i64 - 62, y, 1, &short_number(v), black);
+        }
+        for b in &panel.bars {
+            let col = colours[b.series % colours.len()];
+            let x = slot_x(b.x, b.series);
+            let (ylo, yhi, ym) = (to_y(b.lo), to_y(b.hi), to_y(b.mean));
+            c.rect(x, yhi.min(ylo), 1, (ylo - yhi).abs() + 1, col);
+            c.rect(x - 3, yhi, 7, 1, col);
+            c.rect(x - 3, ylo, 7, 1, col);
+            c.rect(x - 3, ym - 3, 7, 7, col);
+        }
+    }
+    let mut x = ML as i64;
+    let y = (rows * ch + 12) as i64;
+    for (k, name) in series.iter().enumerate() {
+        c.rect(x, y, 10, 10, colours[k % colours.len()]);
+        c.text(x + 14, y + 1, 1, name, black);
+        x += 14 + 8 * name.len() as i64 + 24;
+    }
+    c.text(x, y + 1, 1, "mean and 95 % interval over the seeds", black);
+    (w, h, c.px)
+}
+
+/// A number in at most 7 characters.
+fn short_number(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.1e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.4}")
+    }
+}

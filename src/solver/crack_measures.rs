@@ -52,6 +52,12 @@ pub struct CrackShape {
     pub surface_cracks: usize,
     pub radial_surface_cracks: usize,
     pub surface_to_aggregate_cracks: usize,
+    /// Dominant cracks, and those of them that contain or border an ITZ particle (the seed's
+    /// §5.1: dominant cracks "connected to the transition layer").
+    pub dominant_cracks: usize,
+    pub dominant_touching_itz: usize,
+    /// The dominant cracks' skeleton length together (m).
+    pub dominant_skeleton_m: f64,
     /// Cracks that cross the circle r = `across_m` of [`measure`] (the restrained ring's
     /// through-cracks, counted at mid-annulus), when asked for.
     pub crossing_cracks: Option<usize>,
@@ -184,6 +190,11 @@ pub fn measure(
                 let mean = measured.iter().sum::<f64>() / measured.len() as f64;
                 shape.width_max_m = shape.width_max_m.max(mean);
             }
+        }
+        if crack.dominant {
+            shape.dominant_cracks += 1;
+            shape.dominant_touching_itz += crack.touches_itz as usize;
+            shape.dominant_skeleton_m += crack.skeleton_m;
         }
         if crack.reaches_surface {
             shape.surface_cracks += 1;
