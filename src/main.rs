@@ -135,6 +135,9 @@ enum Command {
         /// Runs at the same time, all sharing the cores (default: one per core).
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
         jobs: Option<u16>,
+        /// Send every N-th step to the recordings (the first and last always) [default: 10].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        every: Option<u64>,
         /// The small study for CI: dx = 2 mm, 2 seeds, A1, B1, C1, C4 and D1 (under a minute).
         #[arg(long)]
         quick: bool,
@@ -323,6 +326,7 @@ fn main() -> ExitCode {
         Some(Command::Reproduce {
             seeds,
             jobs,
+            every,
             quick,
             out,
             only,
@@ -339,6 +343,7 @@ fn main() -> ExitCode {
                 out_dir: out,
                 seeds,
                 jobs: jobs.map(usize::from),
+                every,
                 quick,
                 only,
                 physics,

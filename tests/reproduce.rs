@@ -22,6 +22,7 @@ fn quick(out: &Path) -> ReproduceRequest {
         out_dir: out.to_path_buf(),
         seeds: None,
         jobs: None,
+        every: None,
         quick: true,
         only: Vec::new(),
         physics: vec![Physics::Defaults],
@@ -154,6 +155,12 @@ fn the_quick_study_reports_its_runs_and_resumes_to_the_same_report() {
     // A finished study started again runs nothing.
     let third = reproduce::reproduce(&quick(broken.path()), &|| false).unwrap();
     assert_eq!((third.ran, third.kept), (0, runs));
+    // Each invocation's cost is kept: the three of them made every run once.
+    let timing = common::read_json(&broken.path().join(reproduce::TIMING_FILE));
+    let sessions = timing.as_array().unwrap();
+    assert_eq!(sessions.len(), 3);
+    let made: u64 = sessions.iter().map(|s| s["runs_made"].as_u64().unwrap()).sum();
+    assert_eq!(made as usize, runs);
 }
 
 #[test]

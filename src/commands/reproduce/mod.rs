@@ -47,6 +47,10 @@ pub const QUICK_SCHEMES: [&str; 5] = ["A1", "B1", "C1", "C4", "D1"];
 /// The surface exchange factor of the `exchange` physics (m/s): the value assumed typical in
 /// docs/model.md §4.1 (`presets/sea-air.toml`).
 pub const EXCHANGE_FACTOR_M_PER_S: f64 = 1e-8;
+/// Steps between the recordings' sends unless `--every` says otherwise: a study's recordings
+/// are many (80 at the defaults, about 100 MB each when every step is sent at dx = 0.5 mm); the
+/// first and last steps are always sent, and no number of the report depends on it.
+pub const DEFAULT_RECORD_EVERY: u64 = 10;
 
 /// A modelling choice the study is run under, so that a reader sees which of the seed's
 /// conclusions depend on it.
@@ -108,6 +112,8 @@ pub struct ReproduceRequest {
     /// Random structures per scheme (seeds 1..=N); `None`: 5, or 2 with `quick`.
     pub seeds: Option<u32>,
     pub jobs: Option<usize>,
+    /// `record.every` of the runs' recordings (default `DEFAULT_RECORD_EVERY`).
+    pub every: Option<u64>,
     /// dx = 2 mm, 2 seeds, [`QUICK_SCHEMES`].
     pub quick: bool,
     /// Only these schemes (default: all 16, or the quick ones).
@@ -130,6 +136,13 @@ pub struct Plan {
     pub physics: Vec<Physics>,
     /// Every run's `--set` values beyond the physics' (the quick spacing first).
     pub sets: Vec<String>,
+    /// `record.every` of the recordings (not a model setting: a resumed study may change it).
+    #[serde(default = "default_every")]
+    pub record_every: u64,
+}
+
+fn default_every() -> u64 {
+    DEFAULT_RECORD_EVERY
 }
 
 /// One run of the plan.
@@ -186,7 +199,11 @@ impl Plan {
             sets.push(format!("geometry.dx_mm={QUICK_DX_MM}"));
         }
         sets.extend(request.sets.iter().cloned());
-        Ok(Plan { schemes, seeds: (1..=u64::from(n)).collect(), physics, sets })
+        let record_every = request.every.unwrap_or(DEFAULT_RECORD_EVERY);
+        if record_every == 0 {
+            anyhow::bail!("--every 0: send at least every step (1) or fewer");
+        }
+        Ok(Plan { schemes, seeds: (1..=u64::from(n)).collect(), physics, sets, record_every })
     }
 
     /// Every run, physics first, then scheme, then seed.
@@ -209,6 +226,7 @@ impl Plan {
             overrides.push(config::parse_set(s)?);
         }
         overrides.push(("seed".into(), Value::Integer(run.seed as i64)));
+        overrides.extend(execute::every_override(Some(self.record_every)));
         let path = config::locate(&run.scheme, presets_dir)?;
         let mut preset = Preset::load(&path, &overrides)
             .with_context(|| format!("{} under {} (seed {})", run.scheme, run.physics.name(), run.seed))?;
@@ -253,8 +271,8 @@ pub const CSV_FILE: &str = "runs.csv";
 pub const REPORT_FILE: &str = "report.md";
 pub const TIMING_FILE: &str = "timing.json";
 
-/// Runs what the plan still lacks, then writes `runs.csv`, `report.md`, the figures and
-/// `timing.json` from every finished run's files. Stops starting runs once `stop()` is true
+/// Runs what the plan still lacks, then writes `runs.csv`, `report.md` and the figures from
+/// every finished run's files, and appends this invocation's cost to `timing.json`. Stops starting runs once `stop()` is true
 /// (the runs in progress end at their next step and are re-run on resume).
 pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -> Result<ReproduceResult> {
     let plan = Plan::of(request)?;
@@ -341,12 +359,16 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
         records.push(RunRecord::read(run, out)?);
     }
     let missing = runs.len() - records.len();
-    std::fs::write(out.join(CSV_FILE), records::csv(&records))?;
+    write_atomically(&out.join(CSV_FILE), records::csv(&records).as_bytes())?;
     let study = report::Study::of(&plan, &records);
     let report_path = out.join(REPORT_FILE);
     write_atomically(&report_path, report::markdown(&study, missing).as_bytes())?;
     figures::write_all(&plan, &study, out)?;
-    let timing = serde_json::json!({
+    // One entry per invocation, appended: a resumed study keeps the cost of its earlier parts.
+    let timing_path = out.join(TIMING_FILE);
+    let mut sessions: Vec<serde_json::Value> =
+        std::fs::read_to_string(&timing_path).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
+    sessions.push(serde_json::json!({
         "runs_made": ran,
         "runs_kept": kept,
         "wall_s": wall_s,
@@ -354,8 +376,8 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
         "jobs": spread.jobs,
         "threads": spread.threads,
         "steps": outcomes.iter().flatten().map(|o| o.steps).sum::<u64>(),
-    });
-    write_atomically(&out.join(TIMING_FILE), serde_json::to_string_pretty(&timing)?.as_bytes())?;
+    }));
+    write_atomically(&timing_path, serde_json::to_string_pretty(&sessions)?.as_bytes())?;
     if !request.quiet {
         eprintln!(
             "reproduce: {ran} runs made in {wall_s:.0} s{} ({} at a time on {} threads), {kept} kept; {} of {} finished; report {}",

@@ -107,6 +107,11 @@ pub fn statements() -> Vec<Statement> {
             "B: larger aggregates crack more (damage)",
             Check::Trend { family: B, metric: DamagedFraction, rises: true },
         ),
+        s(
+            "§4.3.2",
+            "B: larger aggregates crack more (energy)",
+            Check::Trend { family: B, metric: DissipatedJPerM, rises: true },
+        ),
         s("§4.2.3", "C: the humidity is the same whatever α", Check::Identical { family: C, metric: MeanHumidity }),
         s("§4.3.3", "C: more cracks with larger α", Check::Trend { family: C, metric: CrackCount, rises: true }),
         s("§4.3.3", "C: longer cracking with larger α", Check::Trend { family: C, metric: SkeletonMm, rises: true }),
