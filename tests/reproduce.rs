@@ -171,10 +171,23 @@ fn a_study_keeps_its_runs_for_more_seeds_and_refuses_other_settings() {
     request.seeds = Some(1);
     let first = reproduce::reproduce(&request, &|| false).unwrap();
     assert_eq!((first.ran, first.kept), (1, 0));
-    // One more seed: the first run is kept.
+    // One more seed: the first run is kept. A crash had left the new run's partial recording
+    // and the study's lock of a process that is gone: both are taken over.
     request.seeds = Some(2);
+    let run2 = RunId { physics: Physics::Defaults, scheme: "C1".into(), seed: 2 };
+    let mut partial = run2.recording(dir.path()).into_os_string();
+    partial.push(".partial");
+    std::fs::write(&partial, b"cut short").unwrap();
+    std::fs::write(dir.path().join(reproduce::LOCK_FILE), u32::MAX.to_string()).unwrap();
     let second = reproduce::reproduce(&request, &|| false).unwrap();
     assert_eq!((second.ran, second.kept, second.records.len()), (1, 1, 2));
+    assert!(!Path::new(&partial).exists() && !dir.path().join(reproduce::LOCK_FILE).exists());
+    common::verify_rrd(&run2.recording(dir.path()));
+    // A study running in the folder (this process, as seen from another) is not disturbed.
+    std::fs::write(dir.path().join(reproduce::LOCK_FILE), "1").unwrap();
+    let e = reproduce::reproduce(&request, &|| false).unwrap_err().to_string();
+    assert!(e.contains("another reproduce (process 1)"), "{e}");
+    std::fs::remove_file(dir.path().join(reproduce::LOCK_FILE)).unwrap();
     // Another model under the same names is refused.
     request.sets = vec!["drying.alpha=3e-4".into()];
     let e = reproduce::reproduce(&request, &|| false).unwrap_err().to_string();

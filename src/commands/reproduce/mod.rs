@@ -26,7 +26,7 @@ use super::batch::{run_batch, Spread};
 use super::execute::{self, Outputs};
 use super::run_all::schemes;
 use crate::config::{self, Preset};
-use crate::outputs::atomic::write_atomically;
+use crate::outputs::atomic::{partial_path, write_atomically};
 use crate::outputs::recording::SinkSpec;
 use crate::outputs::snapshots::SnapshotSpec;
 use crate::outputs::RunStatus;
@@ -206,12 +206,13 @@ impl Plan {
         Ok(Plan { schemes, seeds: (1..=u64::from(n)).collect(), physics, sets, record_every })
     }
 
-    /// Every run, physics first, then scheme, then seed.
+    /// Every run: by physics, then by seed, then by scheme, so that a study stopped part way
+    /// has every scheme at its first seeds.
     pub fn runs(&self) -> Vec<RunId> {
         let mut runs = Vec::new();
         for &physics in &self.physics {
-            for scheme in &self.schemes {
-                for &seed in &self.seeds {
+            for &seed in &self.seeds {
+                for scheme in &self.schemes {
                     runs.push(RunId { physics, scheme: scheme.clone(), seed });
                 }
             }
@@ -267,6 +268,8 @@ pub struct ReproduceResult {
 }
 
 const PLAN_FILE: &str = "reproduce.json";
+/// Held while a study runs in a folder: its process id.
+pub const LOCK_FILE: &str = "reproduce.lock";
 pub const CSV_FILE: &str = "runs.csv";
 pub const REPORT_FILE: &str = "report.md";
 pub const TIMING_FILE: &str = "timing.json";
@@ -294,6 +297,7 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
             );
         }
     }
+    let _lock = StudyLock::take(out)?;
     write_atomically(&plan_path, serde_json::to_string_pretty(&plan)?.as_bytes())?;
     let runs = plan.runs();
     // Load every preset first, so a bad one stops the study before hours of work.
@@ -303,6 +307,15 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
     }
     let todo: Vec<usize> = (0..runs.len()).filter(|&k| request.force || !finished(&runs[k], out)).collect();
     let kept = runs.len() - todo.len();
+    // What a crashed run left (the study holds the folder, so no other run is writing them).
+    for &k in &todo {
+        let spec = runs[k].snapshots(out);
+        for file in
+            [runs[k].recording(out), runs[k].summary(out), spec.humidity_png(), spec.cracks_png(), spec.fields_json()]
+        {
+            let _ = std::fs::remove_file(partial_path(&file));
+        }
+    }
     if !request.quiet {
         eprintln!(
             "reproduce: {} runs ({} schemes × {} seeds × {} physics); {} to run, {kept} kept from before",
@@ -393,6 +406,38 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
         }
     }
     Ok(ReproduceResult { plan, records, ran, kept, missing, wall_s, cpu_s, spread, report: report_path })
+}
+
+/// One study at a time in a folder: `DIR/reproduce.lock` holds the process id of the study
+/// running there, and is taken over only when that process is gone (a crash).
+struct StudyLock {
+    path: PathBuf,
+}
+
+impl StudyLock {
+    fn take(out_dir: &Path) -> Result<StudyLock> {
+        let path = out_dir.join(LOCK_FILE);
+        let me = std::process::id();
+        if let Some(pid) = std::fs::read_to_string(&path).ok().and_then(|t| t.trim().parse::<u32>().ok()) {
+            // Where /proc is missing the holder cannot be checked, and the lock is respected.
+            let alive = pid != me && (!Path::new("/proc").is_dir() || Path::new(&format!("/proc/{pid}")).exists());
+            if alive {
+                anyhow::bail!(
+                    "{}: another reproduce (process {pid}) is running in {}; wait for it, or remove the file if it is not",
+                    path.display(),
+                    out_dir.display()
+                );
+            }
+        }
+        write_atomically(&path, me.to_string().as_bytes())?;
+        Ok(StudyLock { path })
+    }
+}
+
+impl Drop for StudyLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
 }
 
 /// User + system processor time of this process (s), from /proc on Linux; `None` elsewhere.

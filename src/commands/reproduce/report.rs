@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use super::records::{Family, Metric, RunRecord};
 use super::statistics::{change_interval, mean_interval, Interval};
-use super::verdicts::{judge, scheme_values, statements, Check, Finding, Statement};
+use super::verdicts::{interval_text, judge, scheme_values, statements, Check, Finding, Statement};
 use super::{Physics, Plan};
 
 /// The per-scheme table's metrics: the crack metrics and the humidity.
@@ -177,11 +177,8 @@ pub fn markdown(study: &Study, missing: usize) -> String {
             }
             let _ = write!(md, "| {} | {} |", family.letter(), family.parameter().1);
             for (_, _, metric, change) in rows {
-                let (s, d) = (metric.display_scale(), metric.decimals());
                 let text = match change {
-                    Some(Interval { mean, bounds: Some((lo, hi)), .. }) => {
-                        format!("{:+.d$} [{:+.d$}, {:+.d$}]", mean * s, lo * s, hi * s)
-                    }
+                    Some(i @ Interval { bounds: Some(_), .. }) => interval_text(i, *metric),
                     _ => "—".into(),
                 };
                 let _ = write!(md, " {text} |");

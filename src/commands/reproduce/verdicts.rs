@@ -167,11 +167,19 @@ fn family_schemes(records: &[RunRecord], physics: Physics, family: Family) -> Ve
     names
 }
 
-fn interval_text(i: &Interval, metric: Metric) -> String {
+/// A signed change to `d` decimals; one that rounds to zero is written +0 whatever the sign of
+/// its round-off (sums over runs taken in another order differ in the last bit).
+pub fn signed(v: f64, d: usize) -> String {
+    let v = if v.abs() < 0.5 * 10f64.powi(-(d as i32)) { 0.0 } else { v };
+    format!("{v:+.d$}")
+}
+
+/// "change [lo, hi]" (or the change alone) in the metric's display units.
+pub fn interval_text(i: &Interval, metric: Metric) -> String {
     let (s, d) = (metric.display_scale(), metric.decimals());
     match i.bounds {
-        Some((lo, hi)) => format!("{:+.d$} [{:+.d$}, {:+.d$}]", i.mean * s, lo * s, hi * s),
-        None => format!("{:+.d$}", i.mean * s),
+        Some((lo, hi)) => format!("{} [{}, {}]", signed(i.mean * s, d), signed(lo * s, d), signed(hi * s, d)),
+        None => signed(i.mean * s, d),
     }
 }
 
