@@ -42,7 +42,8 @@ impl SnapshotSpec {
     }
 }
 
-fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
+/// `<prefix>.<suffix>` beside the prefix (`A1-seed1` + `json` → `A1-seed1.json`).
+pub fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
     let mut name = prefix.file_name().map(|n| n.to_os_string()).unwrap_or_default();
     name.push(".");
     name.push(suffix);

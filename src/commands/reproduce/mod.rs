@@ -28,7 +28,7 @@ use super::run_all::schemes;
 use crate::config::{self, Preset};
 use crate::outputs::atomic::{partial_path, write_atomically};
 use crate::outputs::recording::SinkSpec;
-use crate::outputs::snapshots::SnapshotSpec;
+use crate::outputs::snapshots::{with_suffix, SnapshotSpec};
 use crate::outputs::RunStatus;
 use records::RunRecord;
 
@@ -159,10 +159,7 @@ impl RunId {
         out_dir.join(self.physics.name()).join(format!("{}-seed{}", self.scheme, self.seed))
     }
     fn file(&self, out_dir: &Path, ext: &str) -> PathBuf {
-        let mut p = self.prefix(out_dir).into_os_string();
-        p.push(".");
-        p.push(ext);
-        PathBuf::from(p)
+        with_suffix(&self.prefix(out_dir), ext)
     }
     pub fn summary(&self, out_dir: &Path) -> PathBuf {
         self.file(out_dir, "json")
@@ -275,12 +272,14 @@ pub const REPORT_FILE: &str = "report.md";
 pub const TIMING_FILE: &str = "timing.json";
 
 /// Runs what the plan still lacks, then writes `runs.csv`, `report.md` and the figures from
-/// every finished run's files, and appends this invocation's cost to `timing.json`. Stops starting runs once `stop()` is true
-/// (the runs in progress end at their next step and are re-run on resume).
+/// every finished run's files, and appends this invocation's cost to `timing.json`. Stops
+/// starting runs once `stop()` is true (the runs in progress end at their next step and are
+/// re-run on resume).
 pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -> Result<ReproduceResult> {
     let plan = Plan::of(request)?;
     let out = &request.out_dir;
     std::fs::create_dir_all(out).with_context(|| format!("--out {}: cannot create the directory", out.display()))?;
+    let _lock = StudyLock::take(out)?;
     let plan_path = out.join(PLAN_FILE);
     if let Ok(text) = std::fs::read_to_string(&plan_path) {
         let earlier: Plan = serde_json::from_str(&text)
@@ -297,7 +296,6 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
             );
         }
     }
-    let _lock = StudyLock::take(out)?;
     write_atomically(&plan_path, serde_json::to_string_pretty(&plan)?.as_bytes())?;
     let runs = plan.runs();
     // Load every preset first, so a bad one stops the study before hours of work.

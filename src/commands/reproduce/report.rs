@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use super::records::{Family, Metric, RunRecord};
 use super::statistics::{change_interval, mean_interval, Interval};
-use super::verdicts::{interval_text, judge, scheme_values, statements, Check, Finding, Statement};
+use super::verdicts::{family_points, interval_text, judge, scheme_values, statements, Check, Finding, Statement};
 use super::{Physics, Plan};
 
 /// The per-scheme table's metrics: the crack metrics and the humidity.
@@ -83,11 +83,7 @@ impl Study {
         for &physics in &plan.physics {
             for family in Family::ALL {
                 for metric in TREND_METRICS {
-                    let (x, y): (Vec<f64>, Vec<f64>) = records
-                        .iter()
-                        .filter(|r| r.physics == physics && r.family() == Some(family))
-                        .filter_map(|r| Some((r.parameter?, r.value(metric)?)))
-                        .unzip();
+                    let (x, y) = family_points(records, physics, family, metric);
                     trends.push((physics, family, metric, change_interval(&x, &y)));
                 }
             }

@@ -155,6 +155,16 @@ pub fn scheme_values(records: &[RunRecord], physics: Physics, scheme: &str, metr
     records.iter().filter(|r| r.physics == physics && r.scheme == scheme).filter_map(|r| r.value(metric)).collect()
 }
 
+/// The (varied value, metric) pairs of a family's runs under one physics: what its trend is
+/// fitted to.
+pub fn family_points(records: &[RunRecord], physics: Physics, family: Family, metric: Metric) -> (Vec<f64>, Vec<f64>) {
+    records
+        .iter()
+        .filter(|r| r.physics == physics && r.family() == Some(family))
+        .filter_map(|r| Some((r.parameter?, r.value(metric)?)))
+        .unzip()
+}
+
 /// The family's schemes present under the physics, in name order.
 fn family_schemes(records: &[RunRecord], physics: Physics, family: Family) -> Vec<String> {
     let mut names: Vec<String> = records
@@ -188,11 +198,7 @@ pub fn judge(check: &Check, physics: Physics, records: &[RunRecord]) -> Finding 
     let values = |scheme: &str, metric| scheme_values(records, physics, scheme, metric);
     match *check {
         Check::Trend { family, metric, rises } => {
-            let (x, y): (Vec<f64>, Vec<f64>) = records
-                .iter()
-                .filter(|r| r.physics == physics && r.family() == Some(family))
-                .filter_map(|r| Some((r.parameter?, r.value(metric)?)))
-                .unzip();
+            let (x, y) = family_points(records, physics, family, metric);
             if family_schemes(records, physics, family).len() < 2 {
                 return finding(Verdict::NotRun, "needs two schemes of the family or more".into());
             }
