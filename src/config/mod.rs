@@ -366,6 +366,7 @@ impl Preset {
                 hourglass: mech.hourglass,
                 interface_strain: mech.interface_strain,
                 coarse_blocks: mech.coarse_blocks as usize,
+                coarse_space: mech.coarse_space,
                 strain_tolerance: mech.strain_tolerance,
                 round_iterations: mech.round_iterations as usize,
                 viscosity_alpha: mech.viscosity_alpha,

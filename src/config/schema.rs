@@ -8,7 +8,7 @@ use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::{InterfaceStrain, MechanicsSolverKind, Plane};
+use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane};
 use crate::solver::meso::InclusionSurface;
 use crate::solver::{Effect, HumidityField};
 
@@ -459,6 +459,7 @@ pub struct MechanicsKeys {
     pub tolerance: f64,
     pub max_iterations: u64,
     pub coarse_blocks: u64,
+    pub coarse_space: CoarseSpace,
     pub hourglass: f64,
     pub interface_strain: InterfaceStrain,
     pub round_iterations: u64,
@@ -476,9 +477,12 @@ impl Default for MechanicsKeys {
             // The seed's plane strain; a long pile's slice is generalised plane strain
             // (docs/model.md §6.1, README "Along the pile's axis").
             plane: Plane::PlaneStrain,
-            tolerance: 1e-4,
+            // Where D1's cracks stop depending on the solver's path: at 10⁻⁴ a change of
+            // preconditioner moved its skeleton by 4 % (docs/model.md §6).
+            tolerance: 1e-5,
             max_iterations: 50_000,
             coarse_blocks: 32,
+            coarse_space: CoarseSpace::CrackAware,
             hourglass: 1.0,
             interface_strain: InterfaceStrain::OwnSide,
             round_iterations: 0,

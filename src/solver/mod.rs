@@ -1037,7 +1037,7 @@ impl Simulation {
             }
         };
         if m.needs_solve(change) {
-            let r = m.solve();
+            let r = m.solve_step(change);
             record(r, "after the humidity change", &mut warnings, &mut self.counts);
             reports.push(r);
         }

@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 
 use super::coarse::Coarse;
-use super::{EquilibriumSolver, MechanicsOptions, Model, SolveReport, Terms};
+use super::{CoarseSpace, EquilibriumSolver, MechanicsOptions, Model, SolveReport, Terms};
 use crate::solver::linalg;
 
 /// Smallest block side of the coarse space, in spacings (see [`Coarse::new`]).
@@ -25,6 +25,7 @@ const COARSE_MAX_AGE: usize = 50;
 pub(super) struct ConjugateGradient {
     tolerance: f64,
     coarse_blocks: usize,
+    coarse_space: CoarseSpace,
     coarse: Option<Coarse>,
     /// K changed (particles failed) since the coarse matrix was built.
     coarse_stale: bool,
@@ -39,6 +40,7 @@ impl ConjugateGradient {
         ConjugateGradient {
             tolerance: options.tolerance,
             coarse_blocks: options.coarse_blocks,
+            coarse_space: options.coarse_space,
             coarse: None,
             coarse_stale: true,
             solves_since_coarse: 0,
@@ -57,7 +59,9 @@ impl ConjugateGradient {
             let topo = &model.topo;
             let across = 2.0 * topo.pos.iter().map(|p| p[0].abs()).fold(0.0, f64::max) / topo.dx;
             let side = (across / self.coarse_blocks as f64).ceil() as usize;
-            let mut c = self.coarse.take().unwrap_or_else(|| Coarse::new(topo, side, MIN_COARSE_SIDE));
+            // Split anew: the blocks that cracks cut since the last build.
+            let stiffness = (self.coarse_space == CoarseSpace::CrackAware).then_some(&model.stiffness[..]);
+            let mut c = Coarse::new(topo, side, MIN_COARSE_SIDE, stiffness);
             c.assemble(topo, &model.mat, &model.tl);
             self.coarse = Some(c);
             self.coarse_stale = false;

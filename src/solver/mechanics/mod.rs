@@ -83,6 +83,18 @@ pub enum InterfaceStrain {
     Kernel,
 }
 
+/// The coarse space of the CG preconditioner (docs/model.md §6): the rigid motions of square
+/// blocks, or of the parts a crack cuts a block into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CoarseSpace {
+    /// Each block split into the parts its carrying particles connect (the default): the two
+    /// faces of a crack move apart in the coarse space.
+    CrackAware,
+    /// Each block one rigid body, cracked or not (earlier releases).
+    RigidBlocks,
+}
+
 /// What the slice does along the pile's axis (docs/model.md §6.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -93,6 +105,10 @@ pub enum Plane {
     /// to shorten and bend; the failure check uses the principal stresses in 3D.
     GeneralizedPlaneStrain,
 }
+
+/// The step predictor scales the last step's increment by at most this (a step after a jump
+/// of the environment starts from a guess no farther out).
+const MAX_STEP_EXTRAPOLATION: f64 = 2.0;
 
 /// Fixed-point corrections of the axial plane in one equilibrium solve, at most; each costs
 /// one warm-started in-plane solve (measured: about one per solve on D1, docs/model.md §6.1).
@@ -115,6 +131,8 @@ pub struct MechanicsOptions {
     /// Blocks across the diameter of the coarse space of the CG preconditioner (0: block-Jacobi
     /// only).
     pub coarse_blocks: usize,
+    /// How the coarse space treats a block that a crack cuts.
+    pub coarse_space: CoarseSpace,
     /// Re-solve after a humidity step only when some particle's shrinkage strain α(h0 − h)
     /// moved by more than this since the last solve.
     pub strain_tolerance: f64,
@@ -317,6 +335,9 @@ pub struct Mechanics {
     alpha: Vec<f64>,
     /// Displacement (m).
     u: Vec<[f64; 2]>,
+    /// What the last humidity step's solve added to the displacement, and the largest strain
+    /// change that drove it: the next step's solve starts from it extrapolated.
+    step_increment: Option<(Vec<[f64; 2]>, f64)>,
     /// The α(h0 − h) at the last solve, for the re-solve test.
     solved_strain: Vec<f64>,
     /// The undamaged elastic constants and Young's modulus of each particle.
@@ -427,6 +448,7 @@ impl Mechanics {
             solver,
             alpha: materials.iter().map(|m| alpha * m.shrinkage_ratio).collect(),
             u: vec![[0.0; 2]; n],
+            step_increment: None,
             solved_strain: vec![0.0; n],
             base_elastic: elastic,
             base_youngs,
@@ -760,6 +782,30 @@ impl Mechanics {
         self.solve_capped(self.options.max_iterations)
     }
 
+    /// As [`Self::solve`] after a humidity step whose largest strain change was
+    /// `strain_change`: the conjugate gradients start from the last step's increment scaled to
+    /// this step's change (drying moves the displacement smoothly from step to step), which
+    /// was measured on D1 to save a third of these solves' iterations (docs/model.md §6).
+    pub fn solve_step(&mut self, strain_change: f64) -> SolveReport {
+        if self.options.solver != MechanicsSolverKind::TotalLagrangianCg {
+            return self.solve();
+        }
+        let start = self.u.clone();
+        if let Some((increment, last_change)) = &self.step_increment {
+            let scale = (strain_change / last_change).clamp(0.0, MAX_STEP_EXTRAPOLATION);
+            for (u, du) in self.u.iter_mut().zip(increment) {
+                u[0] += scale * du[0];
+                u[1] += scale * du[1];
+            }
+        }
+        let report = self.solve();
+        if strain_change > 0.0 {
+            let increment = self.u.iter().zip(&start).map(|(u, s)| [u[0] - s[0], u[1] - s[1]]).collect();
+            self.step_increment = Some((increment, strain_change));
+        }
+        report
+    }
+
     /// As [`Self::solve`] with at most `max_iterations` iterations (the inexact solves of the
     /// failure rounds), never more than the options' budget.
     pub fn solve_capped(&mut self, max_iterations: usize) -> SolveReport {
@@ -848,6 +894,7 @@ mod tests {
             hourglass: 1.0,
             interface_strain: InterfaceStrain::OwnSide,
             coarse_blocks: 0,
+            coarse_space: CoarseSpace::CrackAware,
             strain_tolerance: 0.0,
             round_iterations: 0,
             viscosity_alpha: 1.0,
@@ -1189,5 +1236,86 @@ mod tests {
         let diff =
             solutions[0].iter().zip(&solutions[1]).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
         assert!(diff < 1e-6 * scale, "difference {diff:.3e} of {scale:.3e}");
+    }
+
+    /// A disk of 0.25 mm spacing whose mortar has cracked along three chords (partly softened,
+    /// s = 0.05, under the visibility rule), drying from its surface; solved from rest.
+    fn cracked_disk(coarse_space: CoarseSpace) -> Mechanics {
+        let dx = 0.25e-3;
+        let particles = ParticleSet::lattice_disk(0.01, dx, 0.0);
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        let phases = vec![Phase::Mortar; particles.n_real];
+        let options = MechanicsOptions { coarse_blocks: 12, coarse_space, tolerance: 1e-7, ..options() };
+        let mut m = Mechanics::new(&particles, &neighbours, &kernel, &of_phases(&phases), 2e-4, options);
+        m.set_pair_rule(PairRule::Visibility);
+        let cracked: Vec<(usize, f64)> = (0..m.len())
+            .filter(|&i| {
+                let [x, y] = m.model.topo.pos[i];
+                y.abs() < 0.3 * dx || (x - 3e-3).abs() < 0.3 * dx || (x + y - 2e-3).abs() < 0.5 * dx
+            })
+            .map(|i| (i, 0.05))
+            .collect();
+        m.set_stiffness(&cracked);
+        let humidity: Vec<f64> =
+            m.model.topo.pos.iter().map(|p| 1.0 - 0.5 * (p[0].hypot(p[1]) / 0.01).powi(4)).collect();
+        m.set_humidity(&humidity, 1.0);
+        m
+    }
+
+    /// docs/model.md §6: across a crack the rigid-block coarse space holds the two faces of a
+    /// cut block together, so CG must open the crack by smoothing alone; the crack-aware space
+    /// moves the parts apart. Same equilibrium, fewer iterations.
+    #[test]
+    fn the_crack_aware_coarse_space_reaches_the_same_equilibrium_in_fewer_iterations() {
+        let mut solved = Vec::new();
+        for space in [CoarseSpace::RigidBlocks, CoarseSpace::CrackAware] {
+            let mut m = cracked_disk(space);
+            let r = m.solve();
+            assert!(r.converged, "{space:?}: {r:?}");
+            println!("{space:?}: {} iterations", r.iterations);
+            solved.push((r.iterations, m.u.clone(), m.len()));
+        }
+        let ((rigid, u_rigid, n), (aware, u_aware, _)) = (&solved[0], &solved[1]);
+        let scale = u_rigid.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+        let diff = u_rigid.iter().zip(u_aware).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        println!("{n} particles; displacement difference {diff:.2e} of {scale:.2e}");
+        assert!(
+            diff < 1e-5 * scale,
+            "the two coarse spaces solve to different displacements: {diff:.3e} of {scale:.3e}"
+        );
+        assert!(
+            (*aware as f64) < 0.8 * *rigid as f64,
+            "crack-aware {aware} iterations against rigid blocks {rigid}: expected a fifth fewer at least"
+        );
+    }
+
+    /// docs/model.md §6: a humidity step's solve starts from the last step's increment scaled
+    /// to this step's strain change. Under a field that grows in proportion the extrapolation is
+    /// the answer, so the third step needs only a few iterations; the equilibria are those of
+    /// solves from the last displacement.
+    #[test]
+    fn a_steps_solve_starts_from_the_last_steps_increment() {
+        let (mut predicted, mut plain) = (disk(1e-3, 1.3), disk(1e-3, 1.3));
+        let shape: Vec<f64> = predicted.model.topo.pos.iter().map(|p| (p[0].hypot(p[1]) / 0.01).powi(4)).collect();
+        let mut iterations = Vec::new();
+        for step in 1..=3 {
+            let humidity: Vec<f64> = shape.iter().map(|s| 1.0 - 0.1 * step as f64 * s).collect();
+            let change = predicted.set_humidity(&humidity, 1.0);
+            plain.set_humidity(&humidity, 1.0);
+            let (a, b) = (predicted.solve_step(change), plain.solve());
+            assert!(a.converged && b.converged, "step {step}: {a:?} {b:?}");
+            iterations.push((a.iterations, b.iterations));
+            let scale = plain.u.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
+            let diff =
+                predicted.u.iter().zip(&plain.u).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+            assert!(diff < 1e-6 * scale, "step {step}: difference {diff:.3e} of {scale:.3e}");
+        }
+        println!("iterations (predicted, plain) per step: {iterations:?}");
+        let (third_predicted, third_plain) = iterations[2];
+        assert!(
+            third_predicted * 3 < third_plain,
+            "the extrapolated start saved too little: {third_predicted} against {third_plain} iterations"
+        );
     }
 }
