@@ -13,7 +13,7 @@ use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane};
+use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane, StepStart};
 use crate::solver::meso::InclusionSurface;
 use crate::solver::{Effect, HumidityField};
 
@@ -157,6 +157,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("mechanics.coarse_blocks", Range::Integer { min: 0, max: 1000 }, "blocks across the disk in the CG coarse space (0: block-Jacobi only)"),
     key("mechanics.hourglass", real(0.0, 100.0, false, false), "hourglass penalty γ (total_lagrangian_cg)"),
     key("mechanics.coarse_space", Range::OneOf(variant_names::<CoarseSpace>), "how the CG coarse space treats a block a crack cuts: its parts move apart (crack_aware) or as one (rigid_blocks; docs/model.md §6)"),
+    key("mechanics.step_start", Range::OneOf(variant_names::<StepStart>), "where a humidity step's equilibrium solve starts: the last step's increment extrapolated, or the last state (total_lagrangian_cg; docs/model.md §6)"),
     key("mechanics.interface_strain", Range::OneOf(variant_names::<InterfaceStrain>), "where a particle next to a stiffer or softer phase reads its stress's strain (total_lagrangian_cg)"),
     key("mechanics.round_iterations", Range::Integer { min: 0, max: 100_000_000 }, "iteration cap of the solves between failure rounds (0: full solves)"),
     key("mechanics.strain_tolerance", real(0.0, 1e-2, false, false), "re-solve when α(h0 − h) moved by more than this"),

@@ -367,6 +367,7 @@ impl Preset {
                 interface_strain: mech.interface_strain,
                 coarse_blocks: mech.coarse_blocks as usize,
                 coarse_space: mech.coarse_space,
+                step_start: mech.step_start,
                 strain_tolerance: mech.strain_tolerance,
                 round_iterations: mech.round_iterations as usize,
                 viscosity_alpha: mech.viscosity_alpha,

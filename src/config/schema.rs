@@ -8,7 +8,7 @@ use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
-use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane};
+use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane, StepStart};
 use crate::solver::meso::InclusionSurface;
 use crate::solver::{Effect, HumidityField};
 
@@ -460,6 +460,7 @@ pub struct MechanicsKeys {
     pub max_iterations: u64,
     pub coarse_blocks: u64,
     pub coarse_space: CoarseSpace,
+    pub step_start: StepStart,
     pub hourglass: f64,
     pub interface_strain: InterfaceStrain,
     pub round_iterations: u64,
@@ -483,6 +484,7 @@ impl Default for MechanicsKeys {
             max_iterations: 50_000,
             coarse_blocks: 32,
             coarse_space: CoarseSpace::CrackAware,
+            step_start: StepStart::Extrapolated,
             hourglass: 1.0,
             interface_strain: InterfaceStrain::OwnSide,
             round_iterations: 0,

@@ -95,6 +95,17 @@ pub enum CoarseSpace {
     RigidBlocks,
 }
 
+/// Where a humidity step's equilibrium solve starts (docs/model.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepStart {
+    /// The last displacement plus the last step's increment, scaled to this step's strain
+    /// change (the default).
+    Extrapolated,
+    /// The last displacement (earlier releases).
+    LastState,
+}
+
 /// What the slice does along the pile's axis (docs/model.md §6.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -133,6 +144,8 @@ pub struct MechanicsOptions {
     pub coarse_blocks: usize,
     /// How the coarse space treats a block that a crack cuts.
     pub coarse_space: CoarseSpace,
+    /// Where a humidity step's solve starts.
+    pub step_start: StepStart,
     /// Re-solve after a humidity step only when some particle's shrinkage strain α(h0 − h)
     /// moved by more than this since the last solve.
     pub strain_tolerance: f64,
@@ -787,7 +800,9 @@ impl Mechanics {
     /// this step's change (drying moves the displacement smoothly from step to step), which
     /// was measured on D1 to save a third of these solves' iterations (docs/model.md §6).
     pub fn solve_step(&mut self, strain_change: f64) -> SolveReport {
-        if self.options.solver != MechanicsSolverKind::TotalLagrangianCg {
+        if self.options.solver != MechanicsSolverKind::TotalLagrangianCg
+            || self.options.step_start == StepStart::LastState
+        {
             return self.solve();
         }
         let start = self.u.clone();
@@ -895,6 +910,7 @@ mod tests {
             interface_strain: InterfaceStrain::OwnSide,
             coarse_blocks: 0,
             coarse_space: CoarseSpace::CrackAware,
+            step_start: StepStart::Extrapolated,
             strain_tolerance: 0.0,
             round_iterations: 0,
             viscosity_alpha: 1.0,
