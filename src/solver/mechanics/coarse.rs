@@ -52,8 +52,9 @@ const RIGID_SHIFT: f64 = 1e-6;
 
 /// A particle whose secant stiffness factor is below this does not hold its block together
 /// (docs/model.md §6): a block is split into the parts its carrying particles connect, so that
-/// the two faces of a crack across it move as two bodies in the coarse space. The crack band's
-/// first tooth already falls below it (on D1 any value in 0.1–0.8 splits alike).
+/// the two faces of a crack across it move as two bodies in the coarse space. Measured on D1
+/// (0.5 mm): 0.5 and 0.8 split alike; 0.1, which keeps the first teeth whole, saved less
+/// (16,033 CG iterations against 14,507).
 const CARRYING_STIFFNESS: f64 = 0.5;
 
 /// Lattice neighbours along an axis (distance dx, here up to 5 % more) connect a part: a
