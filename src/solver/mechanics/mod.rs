@@ -798,7 +798,9 @@ impl Mechanics {
     /// As [`Self::solve`] after a humidity step whose largest strain change was
     /// `strain_change`: the conjugate gradients start from the last step's increment scaled to
     /// this step's change (drying moves the displacement smoothly from step to step), which
-    /// was measured on D1 to save a third of these solves' iterations (docs/model.md §6).
+    /// was measured on D1 to halve these solves' iterations (docs/model.md §6). The scale
+    /// uses the changes' sizes: a step that reverses the drying (a tide) starts from a wrong
+    /// guess, which costs iterations, never the equilibrium.
     pub fn solve_step(&mut self, strain_change: f64) -> SolveReport {
         if self.options.solver != MechanicsSolverKind::TotalLagrangianCg
             || self.options.step_start == StepStart::LastState
