@@ -14,6 +14,7 @@ use workbench::commands::reproduce::report::{cell, Study, SCHEME_METRICS, SURFAC
 use workbench::commands::reproduce::{
     self, finished, Physics, ReproduceRequest, RunId, CSV_FILE, QUICK_SCHEMES, REPORT_FILE,
 };
+use workbench::outputs::atomic::partial_path;
 use workbench::solver::Simulation;
 
 fn quick(out: &Path) -> ReproduceRequest {
@@ -175,13 +176,12 @@ fn a_study_keeps_its_runs_for_more_seeds_and_refuses_other_settings() {
     // and the study's lock of a process that is gone: both are taken over.
     request.seeds = Some(2);
     let run2 = RunId { physics: Physics::Defaults, scheme: "C1".into(), seed: 2 };
-    let mut partial = run2.recording(dir.path()).into_os_string();
-    partial.push(".partial");
+    let partial = partial_path(&run2.recording(dir.path()));
     std::fs::write(&partial, b"cut short").unwrap();
     std::fs::write(dir.path().join(reproduce::LOCK_FILE), u32::MAX.to_string()).unwrap();
     let second = reproduce::reproduce(&request, &|| false).unwrap();
     assert_eq!((second.ran, second.kept, second.records.len()), (1, 1, 2));
-    assert!(!Path::new(&partial).exists() && !dir.path().join(reproduce::LOCK_FILE).exists());
+    assert!(!partial.exists() && !dir.path().join(reproduce::LOCK_FILE).exists());
     common::verify_rrd(&run2.recording(dir.path()));
     // A study running in the folder (this process, as seen from another) is not disturbed.
     std::fs::write(dir.path().join(reproduce::LOCK_FILE), "1").unwrap();

@@ -1250,10 +1250,16 @@ mod tests {
             assert!(r.converged, "lattice {on}: {r:?}");
             solutions.push(m.u.clone());
         }
-        let scale = solutions[1].iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
-        let diff =
-            solutions[0].iter().zip(&solutions[1]).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        let (diff, scale) = displacement_difference(&solutions[0], &solutions[1]);
         assert!(diff < 1e-6 * scale, "difference {diff:.3e} of {scale:.3e}");
+    }
+
+    /// The largest distance between two displacement fields, and the largest displacement of
+    /// the second (the reference).
+    fn displacement_difference(u: &[[f64; 2]], reference: &[[f64; 2]]) -> (f64, f64) {
+        let largest = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0, f64::max);
+        let diff = largest(&mut u.iter().zip(reference).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])));
+        (diff, largest(&mut reference.iter().map(|r| r[0].hypot(r[1]))))
     }
 
     /// A disk of 0.25 mm spacing whose mortar has cracked along three chords (partly softened,
@@ -1295,8 +1301,7 @@ mod tests {
             solved.push((r.iterations, m.u.clone(), m.len()));
         }
         let ((rigid, u_rigid, n), (aware, u_aware, _)) = (&solved[0], &solved[1]);
-        let scale = u_rigid.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
-        let diff = u_rigid.iter().zip(u_aware).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        let (diff, scale) = displacement_difference(u_aware, u_rigid);
         println!("{n} particles; displacement difference {diff:.2e} of {scale:.2e}");
         assert!(
             diff < 1e-5 * scale,
@@ -1324,9 +1329,7 @@ mod tests {
             let (a, b) = (predicted.solve_step(change), plain.solve());
             assert!(a.converged && b.converged, "step {step}: {a:?} {b:?}");
             iterations.push((a.iterations, b.iterations));
-            let scale = plain.u.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
-            let diff =
-                predicted.u.iter().zip(&plain.u).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+            let (diff, scale) = displacement_difference(&predicted.u, &plain.u);
             assert!(diff < 1e-6 * scale, "step {step}: difference {diff:.3e} of {scale:.3e}");
         }
         println!("iterations (predicted, plain) per step: {iterations:?}");
