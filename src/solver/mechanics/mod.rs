@@ -1257,9 +1257,9 @@ mod tests {
     /// The largest distance between two displacement fields, and the largest displacement of
     /// the second (the reference).
     fn displacement_difference(u: &[[f64; 2]], reference: &[[f64; 2]]) -> (f64, f64) {
-        let largest = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0, f64::max);
-        let diff = largest(&mut u.iter().zip(reference).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])));
-        (diff, largest(&mut reference.iter().map(|r| r[0].hypot(r[1]))))
+        let diff = u.iter().zip(reference).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).fold(0.0, f64::max);
+        let scale = reference.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);
+        (diff, scale)
     }
 
     /// A disk of 0.25 mm spacing whose mortar has cracked along three chords (partly softened,
