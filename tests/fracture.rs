@@ -146,7 +146,9 @@ fn strip_cracks_at_its_strength_and_dissipates_gf_times_width_at_every_dx() {
 fn restrained_ring_against_its_elastic_solution() {
     let config = |dx_mm: f64, sets: &[&str]| {
         let dx = format!("geometry.dx_mm={dx_mm}");
-        let all: Vec<&str> = [dx.as_str(), "drying.field=\"uniform\""].iter().chain(sets).copied().collect();
+        // The elastic solution is for one strength everywhere: the preset's scatter off.
+        let all: Vec<&str> =
+            [dx.as_str(), "drying.field=\"uniform\"", "cracks.strength_cov=0"].iter().chain(sets).copied().collect();
         common::config("ring", &all)
     };
     let ring = config(1.0, &[]);
@@ -240,13 +242,94 @@ fn restrained_ring_against_its_elastic_solution() {
     assert!(stair < 0.96 && stair > 0.9, "staircase: first crack at {stair:.4} of the elastic solution");
 }
 
+/// With a scattered strength (`cracks.strength_cov`, docs/model.md §7.7) the ring under a uniform
+/// drop first cracks at its weakest spot against the elastic hoop stress, not where the lattice
+/// meets the core: at dx = 1 and 0.5 mm at the humidity drop that the elastic solution and the
+/// drawn strengths predict, min over the mortar of f_t,i / (α σ_θ(r_i) per unit strain), and at
+/// the same place (measured 4 mm apart; without the scatter every particle of the row has one
+/// strength, and the stress's variation along the row, the lattice's, decides). The flaws are a
+/// field over the scene, so both spacings draw the same ones.
+#[test]
+fn a_scattered_strength_chooses_where_the_ring_first_cracks_at_every_dx() {
+    let ell_mm = 5.0;
+    let config = |dx_mm: f64| {
+        let dx = format!("geometry.dx_mm={dx_mm}");
+        let ell = format!("cracks.strength_correlation_mm={ell_mm}");
+        common::config(
+            "ring",
+            &[
+                &dx,
+                "drying.field=\"uniform\"",
+                "drying.t_end_days=1",
+                "numerics.dt_max_s=60",
+                "cracks.strength_cov=0.1",
+                &ell,
+            ],
+        )
+    };
+    let first_crack = |dx_mm: f64| {
+        let mut sim = Simulation::new(config(dx_mm)).unwrap();
+        let workbench::solver::Shape::Ring { core_radius_m: a, .. } = sim.config().shape else {
+            panic!("the ring preset is a ring")
+        };
+        let (b, alpha, h0) = (sim.config().radius_m, sim.config().alpha, sim.config().h0);
+        let (m, s) = (sim.config().materials.mortar, sim.config().materials.aggregate);
+        let (e_m, nu, e_s, nu_s) = (m.youngs_modulus_pa, m.poisson_ratio, s.youngs_modulus_pa, s.poisson_ratio);
+        let compliance = (1.0 + nu) / e_m * ((1.0 - 2.0 * nu) * a * a + b * b) / (b * b - a * a)
+            + (1.0 + nu_s) * (1.0 - 2.0 * nu_s) / e_s;
+        let hoop_per_strain = |r: f64| (1.0 + nu) / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r));
+        let p = sim.particles().clone();
+        let mortar: Vec<usize> =
+            (0..p.n_real).filter(|&i| sim.phases()[i] == workbench::solver::meso::Phase::Mortar).collect();
+        let strengths: Vec<f64> = mortar.iter().map(|&i| sim.strength_pa()[i].unwrap()).collect();
+        let spread = strengths.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &f| (lo.min(f), hi.max(f)));
+        assert!(spread.1 / spread.0 > 1.2, "the strengths are scattered: {spread:?} Pa");
+        let (predicted_dh, weakest) = mortar
+            .iter()
+            .zip(&strengths)
+            .map(|(&i, &ft)| (ft / (hoop_per_strain(p.radius_of(i)) * alpha), i))
+            .fold((f64::MAX, 0), |best, c| if c.0 < best.0 { c } else { best });
+        while let Some(report) = sim.step().unwrap() {
+            if report.fracture.events > 0 {
+                let dh = h0 - sim.humidity()[0];
+                let damage = sim.damage().unwrap();
+                let cracked: Vec<usize> = (0..p.n_real).filter(|&i| damage[i] > 0.0).collect();
+                let at = |i: usize| [p.x[i], p.y[i]];
+                let mean = cracked.iter().fold([0.0; 2], |c, &i| [c[0] + p.x[i], c[1] + p.y[i]]);
+                let mean = [mean[0] / cracked.len() as f64, mean[1] / cracked.len() as f64];
+                let off = ((mean[0] - at(weakest)[0]).powi(2) + (mean[1] - at(weakest)[1]).powi(2)).sqrt();
+                println!(
+                    "dx {dx_mm} mm: first crack at Δh = {dh:.4}, predicted {predicted_dh:.4} ({:+.1} %); {} particle(s) \
+                     at ({:.1}, {:.1}) mm, {:.2} mm from the weakest spot predicted",
+                    100.0 * (dh / predicted_dh - 1.0),
+                    cracked.len(),
+                    1e3 * mean[0],
+                    1e3 * mean[1],
+                    1e3 * off
+                );
+                return (dh / predicted_dh, mean);
+            }
+        }
+        panic!("the ring does not crack at dx = {dx_mm} mm")
+    };
+    let ((coarse, at_coarse), (fine, at_fine)) = (first_crack(1.0), first_crack(0.5));
+    // The weakest spot lies in the row against the core, whose stress reads 3 % under the
+    // elastic solution on average beside the cut cells (and its particles 0.85–1.05 of it, see
+    // above), so the crack comes late by up to that much (measured +1.5 % and +2.4 %): 3 %.
+    assert!((fine - 1.0).abs() < 0.03, "dx 0.5 mm: first crack at {fine:.4} of the prediction");
+    assert!((coarse - 1.0).abs() < 0.03, "dx 1 mm: first crack at {coarse:.4} of the prediction");
+    let apart_mm = 1e3 * ((at_coarse[0] - at_fine[0]).powi(2) + (at_coarse[1] - at_fine[1]).powi(2)).sqrt();
+    println!("first cracks at 1 and 0.5 mm {apart_mm:.2} mm apart (correlation length {ell_mm} mm)");
+    assert!(apart_mm < ell_mm, "the first cracks at 1 and 0.5 mm lie {apart_mm:.2} mm apart");
+}
+
 /// The ring of `presets/ring.toml` drying from its outer surface for 28 days, at dx = 1 and
 /// 0.5 mm: it cracks through its annulus at both (skeleton runs across the mid-annulus,
-/// docs/model.md §7.5), and dissipates the same energy within 10 % (measured −4 %). The number
-/// of through-cracks does not converge yet (measured 8 and 14; the issue asks for the same at
-/// both), nor does the number of cracks at the drying surface (20 and 60): the band is one
-/// particle wide (§7.3). On the lattice's staircase the counts were 16 and 16, the lattice's
-/// eight-fold symmetry, with the same 20 and 60 at the surface and the energy 12 % apart.
+/// docs/model.md §7.5), and dissipates the same energy within 10 % (measured +2.8 % with the
+/// preset's scattered strength, −7 % without). The number of through-cracks does not converge
+/// yet (measured 9 and 18, seeds 1–3 9–11 and 15–18; without the scatter 8 and 16, the
+/// lattice's eight-fold symmetry; the issue asks for the same at both), nor does the number of
+/// cracks at the drying surface (19 and 51): the damage does not localise (§7.5).
 #[test]
 fn the_ring_dissipates_the_same_energy_at_1_and_0_5_mm() {
     let run = |dx_mm: f64| {

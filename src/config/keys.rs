@@ -172,6 +172,8 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.min_length_mm", real(0.0, 1000.0, false, false), "a crack counts from this length of its skeleton (mm)"),
     key("cracks.dominant_length_mm", real(0.0, 1000.0, true, false), "a crack at least this long is dominant (mm)"),
+    key("cracks.strength_cov", real(0.0, 0.3, false, false), "coefficient of variation of the tensile strength, a random field over the scene (docs/model.md §7.7)"),
+    key("cracks.strength_correlation_mm", real(0.0, 1000.0, true, false), "correlation length of the strength's random field (mm)"),
     // Creep and ageing (docs/model.md §5.2–5.3), with the `creep` and `ageing` effects.
     key("creep.model", Range::OneOf(variant_names::<CreepModel>), "age-adjusted effective modulus or ageing Kelvin chain (docs/model.md §5.3)"),
     key("creep.fcm_mpa", real(8.0, 150.0, false, false), "mean compressive strength f_cm of Model Code 2010's basic creep φ_bc (MPa)"),

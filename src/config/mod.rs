@@ -20,6 +20,7 @@ use crate::solver::creep::BasicCreep;
 use crate::solver::diffusion::{DiffusionError, DiffusionOptions, DiffusivityModel, SurfaceExchange};
 use crate::solver::environment::{Environment, HumidityRecord, Tide};
 use crate::solver::failure::FailureOptions;
+use crate::solver::flaws::StrengthScatter;
 use crate::solver::materials::{Materials, PhaseMaterial};
 use crate::solver::mechanics::MechanicsOptions;
 use crate::solver::meso::{MesoConfig, MesoError};
@@ -376,7 +377,14 @@ impl Preset {
                 artificial_stress_exponent: mech.artificial_stress_exponent as i32,
             },
             failure: FailureOptions { band: s.cracks.failure_band, max_rounds: s.cracks.max_rounds as usize },
-            fracture: FractureConfig { model: s.cracks.model, teeth: s.cracks.teeth as usize },
+            fracture: FractureConfig {
+                model: s.cracks.model,
+                teeth: s.cracks.teeth as usize,
+                scatter: StrengthScatter {
+                    cov: s.cracks.strength_cov,
+                    correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,
+                },
+            },
             min_crack_length_m: M_PER_MM * s.cracks.min_length_mm,
             dominant_crack_length_m: M_PER_MM * s.cracks.dominant_length_mm,
             ageing: Ageing { start_age_days: s.drying.start_age_days, cement_s: s.ageing.cement_s },

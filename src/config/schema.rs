@@ -507,6 +507,10 @@ pub struct Cracks {
     pub max_rounds: u64,
     pub min_length_mm: f64,
     pub dominant_length_mm: f64,
+    /// Coefficient of variation of the tensile strength over the scene, and the correlation
+    /// length of its random field (docs/model.md §7.7).
+    pub strength_cov: f64,
+    pub strength_correlation_mm: f64,
 }
 
 impl Default for Cracks {
@@ -522,6 +526,10 @@ impl Default for Cracks {
             // Two spacings of the seed's 0.5 mm lattice: a crack of three particles in a row.
             min_length_mm: 1.0,
             dominant_length_mm: 10.0,
+            // Every particle at its phase's strength, as in the seed; the ring's preset draws
+            // a scatter so that its flaws, not the lattice, choose where it cracks.
+            strength_cov: 0.0,
+            strength_correlation_mm: 5.0,
         }
     }
 }

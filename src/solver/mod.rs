@@ -15,6 +15,7 @@ pub mod creep;
 pub mod diffusion;
 pub mod environment;
 pub mod failure;
+pub mod flaws;
 pub mod fracture;
 pub mod geometry;
 pub mod kernel;
@@ -26,6 +27,7 @@ pub mod neighbours;
 pub mod units;
 pub mod verification;
 
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
@@ -37,6 +39,7 @@ use creep::{BasicCreep, CreepModel, KelvinChain};
 use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport, SurfaceHumidity};
 use environment::{Environment, Side};
 use failure::FailureOptions;
+use flaws::StrengthScatter;
 use fracture::{CrackModel, SawTooth, SawToothError};
 use geometry::{LatticeFrame, ParticleSet};
 use kernel::{Kernel, KernelKind};
@@ -248,6 +251,8 @@ pub struct FractureConfig {
     pub model: CrackModel,
     /// Teeth of the crack band's saw-tooth.
     pub teeth: usize,
+    /// The scatter of the strength over the scene (docs/model.md §7.7).
+    pub scatter: StrengthScatter,
 }
 
 /// Setup failures.
@@ -384,6 +389,11 @@ pub struct FractureStep {
 /// Mixed into the scene's seed for the particles' jitter (docs/model.md §1), so that the
 /// offsets do not repeat the aggregates' draws.
 const JITTER_STREAM: u64 = 0x6a09_e667_f3bc_c908;
+/// … and the strength's scatter its own (docs/model.md §7.7).
+const FLAW_STREAM: u64 = 0xbb67_ae85_84ca_a73b;
+/// The strength factors of the scatter are rounded to this step, so that particles share
+/// their softening laws (a thousandth of the strength, far below any scatter worth drawing).
+const SCATTER_STEP: f64 = 1e-3;
 
 /// Failed particles closer than this many spacings belong to one crack (the lattice's direct
 /// and diagonal neighbours, docs/model.md §7).
@@ -697,6 +707,12 @@ impl Simulation {
             return None;
         }
         self.mechanics.as_ref().map(|m| m.stiffness().iter().map(|&s| (1.0 - s) as f32).collect())
+    }
+
+    /// The strength (Pa) of each real particle's present tooth: its phase's strength times its
+    /// scatter factor until it first cracks (`None`: never fails, or cracked through).
+    pub fn strength_pa(&self) -> &[Option<f64>] {
+        &self.strength_pa
     }
 
     /// The energy dissipated by fracture so far (J per m of thickness), with `cracking`.
@@ -1191,7 +1207,8 @@ fn fracture_state(
     grips: Option<&[bool]>,
 ) -> Result<FractureState, SetupError> {
     let n = particles.n_real;
-    let mut keys: Vec<(Phase, u64, u64)> = Vec::new();
+    let scatter = config.fracture.scatter.factors(&particles.x[..n], &particles.y[..n], config.meso.seed ^ FLAW_STREAM);
+    let mut keys: HashMap<(Phase, u64, u64), usize> = HashMap::new();
     let mut laws = Vec::new();
     let mut law_of = Vec::with_capacity(n);
     for i in 0..n {
@@ -1201,13 +1218,18 @@ fn fracture_state(
             law_of.push(None);
             continue;
         };
-        let factor = match config.shape {
+        let shape_factor = match config.shape {
             Shape::Strip(s) => s.strength_factor(particles.x[i]),
             Shape::Disk | Shape::Ring { .. } => 1.0,
         };
+        let factor = if scatter[i] == 1.0 {
+            shape_factor
+        } else {
+            shape_factor * (scatter[i] / SCATTER_STEP).round() * SCATTER_STEP
+        };
         let key = (phases[i], factor.to_bits(), m.youngs_modulus_pa.to_bits());
-        let index = match keys.iter().position(|k| *k == key) {
-            Some(k) => k,
+        let index = match keys.get(&key) {
+            Some(&k) => k,
             None => {
                 let ft = ft * factor;
                 laws.push(match config.fracture.model {
@@ -1221,11 +1243,11 @@ fn fracture_state(
                     )
                     .map_err(|source| SetupError::Softening { phase: phases[i].name(), source })?,
                 });
-                keys.push(key);
-                keys.len() - 1
+                keys.insert(key, laws.len() - 1);
+                laws.len() - 1
             }
         };
-        law_of.push(Some(index as u16));
+        law_of.push(Some(u16::try_from(index).expect("fewer than 65,536 softening laws")));
     }
     Ok(FractureState { laws, law_of, tooth: vec![0; n], dissipated_j_per_m: 0.0, axial_first: 0 })
 }
