@@ -137,6 +137,21 @@ fn strip_cracks_at_its_strength_and_dissipates_gf_times_width_at_every_dx() {
     }
 }
 
+/// The elastic solution of the ring of `ring` under a uniform shrinkage e = α Δh (plane strain):
+/// its core radius a and the hoop stress per unit strain at r, σ_θ(r)/e =
+/// (1 + ν)/C · a²/(b² − a²) (1 + b²/r²), C the compliance of the annulus on its core.
+fn ring_hoop_per_strain(ring: &workbench::solver::SimulationConfig) -> (f64, impl Fn(f64) -> f64) {
+    let workbench::solver::Shape::Ring { core_radius_m: a, .. } = ring.shape else {
+        panic!("the ring preset is a ring")
+    };
+    let b = ring.radius_m;
+    let (m, s) = (ring.materials.mortar, ring.materials.aggregate);
+    let (e_m, nu, e_s, nu_s) = (m.youngs_modulus_pa, m.poisson_ratio, s.youngs_modulus_pa, s.poisson_ratio);
+    let compliance = (1.0 + nu) / e_m * ((1.0 - 2.0 * nu) * a * a + b * b) / (b * b - a * a)
+        + (1.0 + nu_s) * (1.0 - 2.0 * nu_s) / e_s;
+    (a, move |r: f64| (1.0 + nu) / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r)))
+}
+
 /// The restrained ring of ASTM C1581 in cross-section (docs/model.md §7.5), steel core a = 30 mm
 /// in a mortar disk b = 50 mm, under a uniform humidity drop e = α Δh. The elastic solution: the
 /// interface pressure p = (1 + ν) e / [(1 + ν)/E · ((1 − 2ν) a² + b²)/(b² − a²) + (1 + ν_s)(1 − 2ν_s)/E_s],
@@ -152,16 +167,9 @@ fn restrained_ring_against_its_elastic_solution() {
         common::config("ring", &all)
     };
     let ring = config(1.0, &[]);
-    let workbench::solver::Shape::Ring { core_radius_m: a, .. } = ring.shape else {
-        panic!("the ring preset is a ring")
-    };
+    let (a, hoop_per_strain) = ring_hoop_per_strain(&ring);
     let (b, alpha) = (ring.radius_m, ring.alpha);
-    let (m, s) = (ring.materials.mortar, ring.materials.aggregate);
-    let (e_m, nu, e_s, nu_s) = (m.youngs_modulus_pa, m.poisson_ratio, s.youngs_modulus_pa, s.poisson_ratio);
-    let ft = m.tensile_strength_pa.unwrap();
-    let compliance = (1.0 + nu) / e_m * ((1.0 - 2.0 * nu) * a * a + b * b) / (b * b - a * a)
-        + (1.0 + nu_s) * (1.0 - 2.0 * nu_s) / e_s;
-    let hoop_per_strain = |r: f64| (1.0 + nu) / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r));
+    let ft = ring.materials.mortar.tensile_strength_pa.unwrap();
     let dh_first_crack = ft / (hoop_per_strain(a) * alpha);
 
     // One elastic solve at Δh = 0.25 (no cracking) at dx = 1 mm: the hoop stress through the
@@ -269,15 +277,8 @@ fn a_scattered_strength_chooses_where_the_ring_first_cracks_at_every_dx() {
     };
     let first_crack = |dx_mm: f64| {
         let mut sim = Simulation::new(config(dx_mm)).unwrap();
-        let workbench::solver::Shape::Ring { core_radius_m: a, .. } = sim.config().shape else {
-            panic!("the ring preset is a ring")
-        };
-        let (b, alpha, h0) = (sim.config().radius_m, sim.config().alpha, sim.config().h0);
-        let (m, s) = (sim.config().materials.mortar, sim.config().materials.aggregate);
-        let (e_m, nu, e_s, nu_s) = (m.youngs_modulus_pa, m.poisson_ratio, s.youngs_modulus_pa, s.poisson_ratio);
-        let compliance = (1.0 + nu) / e_m * ((1.0 - 2.0 * nu) * a * a + b * b) / (b * b - a * a)
-            + (1.0 + nu_s) * (1.0 - 2.0 * nu_s) / e_s;
-        let hoop_per_strain = |r: f64| (1.0 + nu) / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r));
+        let (_, hoop_per_strain) = ring_hoop_per_strain(sim.config());
+        let (alpha, h0) = (sim.config().alpha, sim.config().h0);
         let p = sim.particles().clone();
         let mortar: Vec<usize> =
             (0..p.n_real).filter(|&i| sim.phases()[i] == workbench::solver::meso::Phase::Mortar).collect();

@@ -243,3 +243,30 @@ fn the_d_family_is_the_baseline_at_rescaled_times() {
     assert_eq!(ma.crack_count, mb.crack_count);
     assert_eq!(ma.dominant_cracks, mb.dominant_cracks);
 }
+
+/// The baseline under two family names (A3 = B2) is one simulation per seed, and each name
+/// keeps its own files and row, with that simulation's numbers (its varied parameter is its own).
+#[test]
+fn runs_of_the_same_scene_share_one_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut request = quick(dir.path());
+    request.only = vec!["A3".into(), "B2".into(), "C1".into()];
+    let result = reproduce::reproduce(&request, &|| false).unwrap();
+    assert_eq!((result.ran, result.simulated, result.records.len()), (6, 4, 6));
+    let rows = read_csv(&dir.path().join(CSV_FILE));
+    for seed in ["1", "2"] {
+        let row = |scheme: &str| rows.iter().find(|r| r["scheme"] == scheme && r["seed"] == seed).unwrap().clone();
+        let (a3, b2) = (row("A3"), row("B2"));
+        for (key, value) in &a3 {
+            if key != "scheme" && key != "parameter" {
+                assert_eq!(value, &b2[key], "seed {seed}: {key} of A3 and B2");
+            }
+        }
+        assert!(finished(
+            &RunId { physics: Physics::Defaults, scheme: "B2".into(), seed: seed.parse().unwrap() },
+            dir.path()
+        ));
+    }
+    let timing = common::read_json(&dir.path().join(reproduce::TIMING_FILE));
+    assert_eq!(timing[0]["simulations"], 4);
+}

@@ -73,3 +73,41 @@ fn parallel_jobs_give_the_same_results() {
     let damaged = one[1].as_array().unwrap().last().unwrap()["damaged_fraction"].as_f64().unwrap();
     assert!(damaged > 0.0, "C4 cracks within 3 days at this resolution, so the comparison covers failure rounds");
 }
+
+/// The seed's four families share their baseline (A3 = B2 = C2 = D2): run-all simulates such
+/// schemes once and writes each its own recording, summary and picture under its own name,
+/// with the numbers its own run would give.
+#[test]
+fn schemes_that_describe_the_same_run_are_simulated_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::workbench()
+        .args(["run-all", "--only", "A3,A1,B2", "--set", "geometry.dx_mm=3", "--set", "drying.t_end_days=2", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("3 schemes, 2 runs"), "{stderr}");
+    let table = std::fs::read_to_string(dir.path().join("run-all.md")).unwrap();
+    assert!(table.contains("A3 = B2: the same scene, run once"), "{table}");
+    let [a3, b2, a1] = ["A3", "B2", "A1"].map(|name| {
+        common::verify_rrd(&dir.path().join(format!("{name}.rrd")));
+        assert!(dir.path().join(format!("{name}.png")).exists());
+        common::read_json(&dir.path().join(format!("{name}.json")))
+    });
+    assert_eq!((&a3["preset"], &b2["preset"]), (&"A3".into(), &"B2".into()));
+    assert_ne!(a3["description"], b2["description"], "each summary carries its own scheme's description");
+    assert_eq!(a3["steps"], b2["steps"]);
+    // One simulation: the very same timings, to the nanosecond (two runs never match so).
+    assert_eq!(a3["timing"], b2["timing"]);
+    assert_ne!(a3["timing"], a1["timing"]);
+    // And the numbers a run of B2 alone gives.
+    let alone = tempfile::tempdir().unwrap();
+    let out = common::workbench()
+        .args(["run-all", "--only", "B2", "--set", "geometry.dx_mm=3", "--set", "drying.t_end_days=2", "--out"])
+        .arg(alone.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(common::read_json(&alone.path().join("B2.json"))["steps"], b2["steps"]);
+}

@@ -6,6 +6,7 @@ use std::sync::Mutex;
 
 use anyhow::Result;
 
+use crate::config::Preset;
 use crate::outputs::RunOutcome;
 
 /// How the batch was spread over the machine.
@@ -65,4 +66,25 @@ pub fn run_batch(
         outcomes.push(slot.into_inner().expect("not poisoned").transpose()?);
     }
     Ok((outcomes, Spread { jobs, threads }))
+}
+
+/// `presets` grouped into the runs they describe ([`super::run::same_run`]: the same scene and
+/// record cadence), each group in the order of its first member and its members in theirs. One
+/// simulation serves a group: the seed's four families share their baseline (A3 = B2 = C2 =
+/// D2), so the 16 schemes are 13 runs.
+pub fn same_run_groups(presets: &[&Preset]) -> Vec<Vec<usize>> {
+    let keys: Vec<_> = presets.iter().map(|p| (p.to_config(), p.record_every())).collect();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for k in 0..presets.len() {
+        match groups.iter_mut().find(|g| keys[g[0]] == keys[k]) {
+            Some(g) => g.push(k),
+            None => groups.push(vec![k]),
+        }
+    }
+    groups
+}
+
+/// Names of a group's members joined with " = ", for messages.
+pub fn group_names(presets: &[&Preset], group: &[usize]) -> String {
+    group.iter().map(|&k| presets[k].name.as_str()).collect::<Vec<_>>().join(" = ")
 }

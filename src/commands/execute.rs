@@ -40,6 +40,32 @@ pub fn every_override(every: Option<u64>) -> Option<(String, Value)> {
 /// Runs `preset` with the observers `outputs` asks for; stops at the next step boundary once
 /// `stop()` is true. Refuses before running anything if an output would overwrite a file.
 pub fn execute(preset: &Preset, outputs: &Outputs, stop: &dyn Fn() -> bool) -> Result<RunOutcome> {
+    execute_shared(&[(preset, outputs)], stop)
+}
+
+/// As [`execute`] for several presets that describe the same run ([`run::same_run`]): one
+/// simulation, each preset's outputs written under its own name as its own run would write them.
+pub fn execute_shared(runs: &[(&Preset, &Outputs)], stop: &dyn Fn() -> bool) -> Result<RunOutcome> {
+    let mut lists = Vec::with_capacity(runs.len());
+    for (preset, outputs) in runs {
+        lists.push(observers_of(preset, outputs)?);
+    }
+    let mut audiences: Vec<run::Audience> = runs
+        .iter()
+        .zip(lists.iter_mut())
+        .map(|((preset, _), observers)| run::Audience { preset, observers: &mut observers[..] })
+        .collect();
+    let outcome = run::run_shared(&mut audiences, stop)?;
+    for (preset, outputs) in runs {
+        if !outputs.quiet {
+            report(preset, &outcome, outputs);
+        }
+    }
+    Ok(outcome)
+}
+
+/// The observers `outputs` asks for, refusing an output that would overwrite a file.
+fn observers_of(preset: &Preset, outputs: &Outputs) -> Result<Vec<Box<dyn Observer>>> {
     if let Some(path) = &outputs.summary {
         if path.exists() && !outputs.force {
             anyhow::bail!("--summary {}: the file exists; pass --force to replace it", path.display());
@@ -67,11 +93,7 @@ pub fn execute(preset: &Preset, outputs: &Outputs, stop: &dyn Fn() -> bool) -> R
     if nothing && !outputs.quiet {
         eprintln!("note: no --save, --connect, --spawn, --summary, --export or --png given; the run writes nothing");
     }
-    let outcome = run::run(preset, &mut observers, stop)?;
-    if !outputs.quiet {
-        report(preset, &outcome, outputs);
-    }
-    Ok(outcome)
+    Ok(observers)
 }
 
 /// The closing report on stderr: stages, counts, and the final metrics.

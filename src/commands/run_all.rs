@@ -10,7 +10,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use toml::Value;
 
-use super::batch::{run_batch, Spread};
+use super::batch::{group_names, run_batch, same_run_groups, Spread};
 use super::execute::{self, Outputs};
 use crate::config::{self, Preset};
 use crate::outputs::atomic::write_atomically;
@@ -57,23 +57,41 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
         .collect::<Result<_>>()?;
     let started = Instant::now();
     let done = AtomicUsize::new(0);
-    let (outcomes, spread) =
-        run_batch(presets.len(), request.jobs, stop, &|k| run_one(request, &presets[k], stop), &|k, outcome| {
+    let members: Vec<&Preset> = presets.iter().collect();
+    // Schemes that describe the same run (the baseline, four times) are simulated once.
+    let groups = same_run_groups(&members);
+    let (outcomes, spread) = run_batch(
+        groups.len(),
+        request.jobs,
+        stop,
+        &|g| run_group(request, &members, &groups[g], stop),
+        &|g, outcome| {
             if !request.quiet {
-                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                eprintln!("{}", progress_line(n, presets.len(), &presets[k].name, outcome));
+                for &k in &groups[g] {
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    eprintln!("{}", progress_line(n, presets.len(), &presets[k].name, outcome));
+                }
             }
-        })?;
+        },
+    )?;
     let Spread { jobs, threads } = spread;
+    let mut per_scheme: Vec<Option<RunOutcome>> = vec![None; presets.len()];
+    for (group, outcome) in groups.iter().zip(outcomes) {
+        for &k in group {
+            per_scheme[k] = outcome.clone();
+        }
+    }
     // Runs never started (interrupted) are left out.
     let results: Vec<(String, RunOutcome)> =
-        presets.iter().zip(outcomes).filter_map(|(p, o)| Some((p.name.clone(), o?))).collect();
-    let md = markdown(&presets, &results, started.elapsed().as_secs_f64(), jobs, threads);
+        presets.iter().zip(per_scheme).filter_map(|(p, o)| Some((p.name.clone(), o?))).collect();
+    let shared: Vec<String> = groups.iter().filter(|g| g.len() > 1).map(|g| group_names(&members, g)).collect();
+    let md = markdown(&presets, &results, &shared, groups.len(), started.elapsed().as_secs_f64(), jobs, threads);
     write_atomically(&table, md.as_bytes())?;
     if !request.quiet {
         eprintln!(
-            "run-all: {} runs in {:.0} s ({jobs} at a time on {threads} shared thread{}); table in {}",
+            "run-all: {} schemes, {} runs, in {:.0} s ({jobs} at a time on {threads} shared thread{}); table in {}",
             results.len(),
+            groups.len(),
             started.elapsed().as_secs_f64(),
             if threads == 1 { "" } else { "s" },
             table.display()
@@ -82,18 +100,30 @@ pub fn run_all(request: &BatchRequest, stop: &(dyn Fn() -> bool + Sync)) -> Resu
     Ok(results)
 }
 
-/// One scheme to its recording, summary and picture.
-fn run_one(request: &BatchRequest, preset: &Preset, stop: &dyn Fn() -> bool) -> Result<RunOutcome> {
-    let file = |ext: &str| request.out_dir.join(format!("{}.{ext}", preset.name));
-    let outputs = Outputs {
-        sinks: SinkSpec { save: Some(file("rrd")), force: request.force, ..Default::default() },
-        summary: Some(file("json")),
-        png: Some(file("png")),
-        force: request.force,
-        quiet: true,
-        ..Default::default()
-    };
-    execute::execute(preset, &outputs, stop).with_context(|| format!("scheme {}", preset.name))
+/// The schemes of one group (the same run) to their recordings, summaries and pictures, from
+/// one simulation.
+fn run_group(
+    request: &BatchRequest,
+    presets: &[&Preset],
+    group: &[usize],
+    stop: &dyn Fn() -> bool,
+) -> Result<RunOutcome> {
+    let outputs: Vec<Outputs> = group
+        .iter()
+        .map(|&k| {
+            let file = |ext: &str| request.out_dir.join(format!("{}.{ext}", presets[k].name));
+            Outputs {
+                sinks: SinkSpec { save: Some(file("rrd")), force: request.force, ..Default::default() },
+                summary: Some(file("json")),
+                png: Some(file("png")),
+                force: request.force,
+                quiet: true,
+                ..Default::default()
+            }
+        })
+        .collect();
+    let runs: Vec<(&Preset, &Outputs)> = group.iter().map(|&k| presets[k]).zip(&outputs).collect();
+    execute::execute_shared(&runs, stop).with_context(|| format!("scheme {}", group_names(presets, group)))
 }
 
 fn progress_line(n: usize, of: usize, name: &str, outcome: &RunOutcome) -> String {
@@ -110,13 +140,24 @@ fn progress_line(n: usize, of: usize, name: &str, outcome: &RunOutcome) -> Strin
     )
 }
 
-fn markdown(presets: &[Preset], results: &[(String, RunOutcome)], wall_s: f64, jobs: usize, threads: usize) -> String {
+fn markdown(
+    presets: &[Preset],
+    results: &[(String, RunOutcome)],
+    shared: &[String],
+    runs: usize,
+    wall_s: f64,
+    jobs: usize,
+    threads: usize,
+) -> String {
     let mut md = format!(
-        "# All schemes ({} runs, {:.0} s; {jobs} at a time on {threads} shared thread{})\n\n",
+        "# All schemes ({} schemes in {runs} runs, {:.0} s; {jobs} at a time on {threads} shared thread{})\n\n",
         results.len(),
         wall_s,
         if threads == 1 { "" } else { "s" }
     );
+    for names in shared {
+        let _ = writeln!(md, "{names}: the same scene, run once (their rows are that run's).\n");
+    }
     // The runs share the cores, so a run's start-to-end time depends on what ran beside it;
     // its equilibria and CG iterations are the cost that does not.
     md.push_str(

@@ -22,7 +22,7 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use toml::Value;
 
-use super::batch::{run_batch, Spread};
+use super::batch::{group_names, run_batch, same_run_groups, Spread};
 use super::execute::{self, Outputs};
 use super::run_all::schemes;
 use crate::config::{self, Preset};
@@ -254,6 +254,9 @@ pub struct ReproduceResult {
     /// Runs made now, and runs kept from before.
     pub ran: usize,
     pub kept: usize,
+    /// Simulations made now: fewer than `ran` where runs shared one (the same scene under two
+    /// scheme names, as the baseline is in every family).
+    pub simulated: usize,
     /// Runs of the plan not finished (interrupted).
     pub missing: usize,
     pub wall_s: f64,
@@ -327,42 +330,59 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
     let started = Instant::now();
     let cpu_before = process_cpu_s();
     let done = AtomicUsize::new(0);
+    // Runs that describe the same run (a seed's baseline under its four family names) are
+    // simulated once, each writing its own files.
+    let pending: Vec<&Preset> = todo.iter().map(|&k| &presets[k]).collect();
+    let groups = same_run_groups(&pending);
     let (outcomes, spread) = run_batch(
-        todo.len(),
+        groups.len(),
         request.jobs,
         stop,
-        &|j| {
-            let k = todo[j];
-            let run = &runs[k];
-            let outputs = Outputs {
-                sinks: SinkSpec { save: Some(run.recording(out)), force: true, ..Default::default() },
-                summary: Some(run.summary(out)),
-                snapshots: Some(run.snapshots(out)),
-                // A run not finished is re-run over whatever it left.
-                force: true,
-                quiet: true,
-                ..Default::default()
-            };
-            execute::execute(&presets[k], &outputs, stop).with_context(|| presets[k].name.clone())
+        &|g| {
+            let outputs: Vec<Outputs> = groups[g]
+                .iter()
+                .map(|&j| {
+                    let run = &runs[todo[j]];
+                    Outputs {
+                        sinks: SinkSpec { save: Some(run.recording(out)), force: true, ..Default::default() },
+                        summary: Some(run.summary(out)),
+                        snapshots: Some(run.snapshots(out)),
+                        // A run not finished is re-run over whatever it left.
+                        force: true,
+                        quiet: true,
+                        ..Default::default()
+                    }
+                })
+                .collect();
+            let members: Vec<(&Preset, &Outputs)> = groups[g].iter().map(|&j| pending[j]).zip(&outputs).collect();
+            execute::execute_shared(&members, stop).with_context(|| group_names(&pending, &groups[g]))
         },
-        &|j, outcome| {
+        &|g, outcome| {
             if !request.quiet {
-                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                 let m = &outcome.final_metrics;
-                eprintln!(
-                    "[{n:>3}/{}] {:<22} {:>6.1} s  damaged {:>5.2} %  {:>6.0} mm skeleton  {:>2} dominant{}",
-                    todo.len(),
-                    presets[todo[j]].name,
-                    outcome.timing.total.as_secs_f64(),
-                    m.damaged_fraction.or(m.failed_fraction).unwrap_or(0.0) * 100.0,
-                    m.crack_length_mm.unwrap_or(0.0),
-                    m.dominant_cracks.unwrap_or(0),
-                    if outcome.status == RunStatus::Interrupted { "  (interrupted)" } else { "" }
-                );
+                for &j in &groups[g] {
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    eprintln!(
+                        "[{n:>3}/{}] {:<22} {:>6.1} s  damaged {:>5.2} %  {:>6.0} mm skeleton  {:>2} dominant{}",
+                        todo.len(),
+                        pending[j].name,
+                        outcome.timing.total.as_secs_f64(),
+                        m.damaged_fraction.or(m.failed_fraction).unwrap_or(0.0) * 100.0,
+                        m.crack_length_mm.unwrap_or(0.0),
+                        m.dominant_cracks.unwrap_or(0),
+                        if outcome.status == RunStatus::Interrupted { "  (interrupted)" } else { "" }
+                    );
+                }
             }
         },
     )?;
-    let ran = outcomes.iter().flatten().filter(|o| o.status == RunStatus::Completed).count();
+    let ran = groups
+        .iter()
+        .zip(&outcomes)
+        .filter(|(_, o)| o.as_ref().is_some_and(|o| o.status == RunStatus::Completed))
+        .map(|(g, _)| g.len())
+        .sum::<usize>();
+    let simulated = outcomes.iter().flatten().filter(|o| o.status == RunStatus::Completed).count();
     let wall_s = started.elapsed().as_secs_f64();
     let cpu_s = process_cpu_s().zip(cpu_before).map(|(a, b)| a - b);
     let mut records = Vec::new();
@@ -381,6 +401,8 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
         std::fs::read_to_string(&timing_path).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
     sessions.push(serde_json::json!({
         "runs_made": ran,
+        // Fewer where runs shared one simulation (the baseline under its family names).
+        "simulations": simulated,
         "runs_kept": kept,
         "wall_s": wall_s,
         "cpu_s": cpu_s,
@@ -391,7 +413,7 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
     write_atomically(&timing_path, serde_json::to_string_pretty(&sessions)?.as_bytes())?;
     if !request.quiet {
         eprintln!(
-            "reproduce: {ran} runs made in {wall_s:.0} s{} ({} at a time on {} threads), {kept} kept; {} of {} finished; report {}",
+            "reproduce: {ran} runs made ({simulated} simulations) in {wall_s:.0} s{} ({} at a time on {} threads), {kept} kept; {} of {} finished; report {}",
             cpu_s.map_or(String::new(), |c| format!(", {c:.0} core-seconds")),
             spread.jobs,
             spread.threads,
@@ -403,7 +425,7 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
             eprintln!("reproduce: {missing} runs not finished; run the same command again to finish them");
         }
     }
-    Ok(ReproduceResult { plan, records, ran, kept, missing, wall_s, cpu_s, spread, report: report_path })
+    Ok(ReproduceResult { plan, records, ran, kept, simulated, missing, wall_s, cpu_s, spread, report: report_path })
 }
 
 /// One study at a time in a folder: `DIR/reproduce.lock` holds the process id of the study
