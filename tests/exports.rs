@@ -10,6 +10,17 @@ use workbench::solver::Simulation;
 
 const SETS: [&str; 3] = ["geometry.dx_mm=2", "drying.t_end_days=5", "drying.alpha=6e-4"];
 const EVERY: usize = 5;
+/// The fields a cracking scene exports, beside the positions (README "Exports and pictures").
+const FIELDS: [&str; 8] = [
+    "phase",
+    "humidity",
+    "damage",
+    "tensile_strength_mpa",
+    "stress_xx_mpa",
+    "stress_yy_mpa",
+    "stress_xy_mpa",
+    "max_principal_mpa",
+];
 
 fn args() -> Vec<String> {
     let mut v: Vec<String> = SETS.iter().flat_map(|s| ["--set".to_string(), s.to_string()]).collect();
@@ -77,17 +88,7 @@ fn csv_and_vtk_exports_hold_the_solver_fields() {
 
     // The last CSV is the solver's final state.
     let csv = Csv::read(&export.join(format!("D1_step{last:06}.csv")));
-    for c in [
-        "x_mm",
-        "y_mm",
-        "phase",
-        "humidity",
-        "damage",
-        "stress_xx_mpa",
-        "stress_yy_mpa",
-        "stress_xy_mpa",
-        "max_principal_mpa",
-    ] {
+    for c in ["x_mm", "y_mm"].into_iter().chain(FIELDS) {
         assert!(csv.header.iter().any(|h| h == c), "CSV lacks {c}: {:?}", csv.header);
     }
     let p = sim.particles();
@@ -99,6 +100,19 @@ fn csv_and_vtk_exports_hold_the_solver_fields() {
     assert_eq!(csv.column("phase"), phases);
     let damage: Vec<f64> = sim.damage().unwrap().iter().map(|&d| d as f64).collect();
     assert_eq!(csv.column("damage"), damage);
+    // D1 draws no scatter: each phase's strength (MPa) where it can fail, NaN in the aggregates.
+    let m = &sim.config().materials;
+    for ((s, ph), phase) in csv.column("tensile_strength_mpa").iter().zip(&phases).zip(sim.phases()) {
+        let nominal = match *ph as u8 {
+            0 => m.mortar.tensile_strength_pa,
+            1 => m.itz.tensile_strength_pa,
+            _ => None,
+        };
+        match nominal {
+            Some(ft) => assert!((s - ft * 1e-6).abs() < 1e-12, "{phase:?}: {s} MPa against {ft} Pa"),
+            None => assert!(s.is_nan(), "{phase:?}: {s}"),
+        }
+    }
     assert!(damage.iter().any(|&d| d > 0.5), "the scene was meant to crack");
     let principal: Vec<f64> = sim.mechanics().unwrap().max_principal_stress().iter().map(|v| v * 1e-6).collect();
     let scale = principal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -123,7 +137,9 @@ pd = poly.GetPointData()
 out["n_points"] = poly.GetNumberOfPoints()
 out["n_verts"] = poly.GetNumberOfVerts()
 out["points"] = vtk_to_numpy(poly.GetPoints().GetData())[:, :2].tolist()
-out["arrays"] = {{pd.GetArrayName(k): vtk_to_numpy(pd.GetArray(k)).tolist() for k in range(pd.GetNumberOfArrays())}}
+# NaN (the strength where a particle never fails) as null, which JSON has.
+out["arrays"] = {{pd.GetArrayName(k): [None if v != v else v for v in vtk_to_numpy(pd.GetArray(k)).tolist()]
+                 for k in range(pd.GetNumberOfArrays())}}
 out["time_days"] = float(vtk_to_numpy(poly.GetFieldData().GetArray("TimeDays"))[0])
 print(json.dumps(out))
 "#,
@@ -144,11 +160,13 @@ print(json.dumps(out))
     for (i, pt) in points.iter().enumerate() {
         assert!((pt[0] - x_mm[i]).abs() < 1e-4 && (pt[1] - y_mm[i]).abs() < 1e-4, "point {i}");
     }
-    for name in ["phase", "humidity", "damage", "stress_xx_mpa", "stress_yy_mpa", "stress_xy_mpa", "max_principal_mpa"]
-    {
-        let got: Vec<f64> =
+    for name in FIELDS {
+        let got: Vec<Option<f64>> =
             serde_json::from_value(v["arrays"][name].clone()).unwrap_or_else(|_| panic!("VTK lacks {name}"));
         let want = csv.column(name);
+        // NaN exactly where the CSV has it, then the values.
+        assert!(got.iter().zip(&want).all(|(g, w)| g.is_none() == w.is_nan()), "VTK {name}: NaN elsewhere");
+        let (got, want): (Vec<f64>, Vec<f64>) = got.iter().zip(&want).filter_map(|(g, w)| g.map(|g| (g, *w))).unzip();
         let tol = 1e-6 * want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
         assert!(worst_difference(&got, &want) <= tol, "VTK {name} differs from the solver's values");
     }

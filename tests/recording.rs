@@ -266,6 +266,8 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": s
     ] {
         assert!(paths.iter().any(|x| x == p), "missing {p} in {paths:?}");
     }
+    // No scatter drawn, so no map of it (the ring's test has one).
+    assert!(!paths.iter().any(|x| x == "/sim/strength_map"), "{paths:?}");
     let last = v["last"].as_array().unwrap();
     let damage: Vec<f64> = serde_json::from_value(last[1].clone()).unwrap();
     let principal: Vec<f64> = serde_json::from_value(last[3].clone()).unwrap();
@@ -392,4 +394,116 @@ print(json.dumps({{"youngs": series("/stats/ageing/youngs_factor"), "strength": 
     let zz: Vec<f64> = serde_json::from_value(v["zz"].clone()).unwrap();
     let (sum, abs) = zz.iter().fold((0.0, 0.0), |(s, a), x| (s + x, a + x.abs()));
     assert!(abs > 0.0 && sum.abs() < 1e-4 * abs, "axial force {sum} against Σ|σ_zz| {abs}");
+}
+
+/// docs/model.md §7.7 and §14–15: the ring's flaws, read back from its recording with Rerun's
+/// reader and from its CSV export: a static `tensile_strength` column (MPa) that is NaN in the
+/// steel core and, in the mortar, the drawn field (mean the mortar's strength, scatter c = 0.1,
+/// neighbours 1 mm apart alike, particles 4ℓ apart unrelated), the solver's values, and a
+/// `/sim/strength_map` whose weakest and strongest particles take the ends of viridis.
+#[test]
+fn a_ring_recording_and_export_carry_its_flaws() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("ring.rrd");
+    let export = dir.path().join("export");
+    let sets = ["geometry.dx_mm=1", "drying.t_end_days=0.25", "record.every=1000"];
+    let out = common::workbench()
+        .args(["--preset", "ring", "--quiet", "--save"])
+        .arg(&rrd)
+        .arg("--export")
+        .arg(&export)
+        .args(sets.iter().flat_map(|s| ["--set", s]))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    common::verify_rrd(&rrd);
+    let script = format!(
+        r#"
+import json, math
+import rerun.experimental as rrx
+from datafusion import col
+store = rrx.RrdReader({path:?}).stream().collect()
+t = store.reader(index="step", contents="/sim/**").select(
+    col("/sim/particles:tensile_strength"), col("/sim/particles:phase"),
+    col("/sim/particles:Points2D:positions"), col("/sim/strength_map:Points2D:colors")).to_arrow_table()
+row = [t.column(k).to_pylist()[0] for k in range(4)]
+strength = [None if math.isnan(s) else s for s in row[0]]
+print(json.dumps({{"paths": store.schema().entity_paths(), "strength": strength, "phase": row[1],
+                   "xy": row[2], "colors": row[3]}}))
+"#,
+        path = rrd.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let paths: Vec<String> = serde_json::from_value(v["paths"].clone()).unwrap();
+    assert!(paths.iter().any(|p| p == "/sim/strength_map"), "{paths:?}");
+    let strength: Vec<Option<f64>> = serde_json::from_value(v["strength"].clone()).unwrap();
+    let phase: Vec<u8> = serde_json::from_value(v["phase"].clone()).unwrap();
+    let xy: Vec<[f64; 2]> = serde_json::from_value(v["xy"].clone()).unwrap();
+    let colors: Vec<u32> = serde_json::from_value(v["colors"].clone()).unwrap();
+    assert!(strength.len() == phase.len() && xy.len() == phase.len() && colors.len() == phase.len());
+
+    let config = common::config("ring", &sets);
+    let mortar_mpa = config.materials.mortar.tensile_strength_pa.unwrap() * 1e-6;
+    // Only the steel core (the aggregate's slot) never fails; the ring has no ITZ.
+    for (s, &ph) in strength.iter().zip(&phase) {
+        assert_eq!(s.is_none(), ph == 2, "phase {ph} with strength {s:?}");
+    }
+    let mortar: Vec<([f64; 2], f64)> =
+        xy.iter().zip(&strength).filter_map(|(p, s)| s.map(|s| (*p, s / mortar_mpa - 1.0))).collect();
+    let n = mortar.len() as f64;
+    let mean = mortar.iter().map(|m| m.1).sum::<f64>() / n;
+    let var = mortar.iter().map(|m| (m.1 - mean).powi(2)).sum::<f64>() / n;
+    // The annulus holds about (π (50² − 30²) mm²) / (2π ℓ²) = 32 independent patches of
+    // ℓ = 5 mm: the mean strays by about c/√32 = 0.018 and the scatter by about c/√64 = 0.013;
+    // the bounds are three of those.
+    println!("mortar {n}: mean factor {:.4}, scatter {:.4}", 1.0 + mean, var.sqrt());
+    assert!(mean.abs() < 0.054, "mean strength factor {}", 1.0 + mean);
+    assert!((var.sqrt() - 0.1).abs() < 0.04, "scatter {}", var.sqrt());
+    // The correlation of the recorded field at three distances, against exp(−r²/2ℓ²).
+    let correlation = |lo: f64, hi: f64| {
+        let (mut sum, mut pairs) = (0.0, 0usize);
+        for (i, a) in mortar.iter().enumerate() {
+            for b in &mortar[i + 1..] {
+                let r = ((a.0[0] - b.0[0]).powi(2) + (a.0[1] - b.0[1]).powi(2)).sqrt();
+                if (lo..hi).contains(&r) {
+                    sum += (a.1 - mean) * (b.1 - mean);
+                    pairs += 1;
+                }
+            }
+        }
+        sum / pairs as f64 / var
+    };
+    let (near, at_l, far) = (correlation(0.95, 1.05), correlation(4.5, 5.5), correlation(20.0, 25.0));
+    println!("correlation at 1 mm {near:.3} (exact 0.980), at ℓ {at_l:.3} (0.607), at 4–5ℓ {far:.3} (0)");
+    assert!(near > 0.9, "neighbours 1 mm apart correlate {near}");
+    assert!((at_l - (-0.5f64).exp()).abs() < 0.15, "at ℓ: {at_l}");
+    assert!(far.abs() < 0.2, "4ℓ apart: {far}");
+
+    // The map's colours: the weakest particle dark purple, the strongest yellow (viridis).
+    let breakable: Vec<(usize, f64)> = strength.iter().enumerate().filter_map(|(i, s)| s.map(|s| (i, s))).collect();
+    let weakest = breakable.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap().0;
+    let strongest = breakable.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap().0;
+    assert_eq!(colors[weakest], 0x440154ff, "weakest colour {:08x}", colors[weakest]);
+    assert_eq!(colors[strongest], 0xfde725ff, "strongest colour {:08x}", colors[strongest]);
+
+    // The solver's values, and the CSV export's.
+    let sim = Simulation::new(config).unwrap();
+    let solver = sim.intact_strength_pa().unwrap();
+    let csv_path = std::fs::read_dir(&export)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "csv"))
+        .unwrap();
+    let text = std::fs::read_to_string(&csv_path).unwrap();
+    let mut lines = text.lines();
+    let k = lines.next().unwrap().split(',').position(|h| h == "tensile_strength_mpa").expect("CSV column");
+    let csv: Vec<f64> = lines.map(|l| l.split(',').nth(k).unwrap().parse().unwrap()).collect();
+    assert_eq!(csv.len(), solver.len());
+    for ((s, c), r) in solver.iter().zip(&csv).zip(&strength) {
+        match (s, r) {
+            (Some(s), Some(r)) => assert!((s * 1e-6 - c).abs() < 1e-12 && (s * 1e-6 - r).abs() < 1e-6 * c),
+            (None, None) => assert!(c.is_nan()),
+            _ => panic!("solver {s:?}, recording {r:?}"),
+        }
+    }
 }

@@ -26,6 +26,8 @@ pub struct Layout {
     pub with_cracks: bool,
     /// The scene ages or creeps (the plot of its moduli and strength).
     pub with_time_dependence: bool,
+    /// The scene draws a scattered strength (a view of its flaws, docs/model.md §7.7).
+    pub with_flaws: bool,
     /// Half the side of the square every 2D view shows, centred on the disk (mm).
     pub half_extent_mm: f64,
 }
@@ -128,13 +130,15 @@ pub fn build(layout: Layout) -> Result<DefaultBlueprint> {
     if layout.with_cracks {
         views.push(add("Damage and cracks", &["/sim/phase_map", "/sim/aggregates", "/sim/damage", "/sim/cracks"]));
     }
-    let phases = add("Phases", &["/sim/phase_map", "/sim/aggregates"]);
+    let mut tabs = Vec::new();
     if layout.with_stress {
-        let stress = add("Max principal stress", &["/sim/stress_map", "/sim/aggregates"]);
-        views.push(Tabs::new([stress, phases]).into());
-    } else {
-        views.push(phases);
+        tabs.push(add("Max principal stress", &["/sim/stress_map", "/sim/aggregates"]));
     }
+    tabs.push(add("Phases", &["/sim/phase_map", "/sim/aggregates"]));
+    if layout.with_flaws {
+        tabs.push(add("Strength (flaws)", &["/sim/strength_map", "/sim/aggregates", "/sim/cracks"]));
+    }
+    views.push(if tabs.len() == 1 { tabs.remove(0) } else { Tabs::new(tabs).into() });
     let plots: Vec<ContainerLike> = PLOTS
         .iter()
         .filter(|p| match p.needs {

@@ -18,8 +18,8 @@ struct Field {
     values: Vec<f64>,
 }
 
-/// The fields of the current state: phase and humidity always, damage and stresses (MPa) when
-/// the scene computes them.
+/// The fields of the current state: phase and humidity always, damage, the intact strength and
+/// stresses (MPa) when the scene computes them.
 fn fields(sim: &Simulation) -> Vec<Field> {
     let mut out = vec![
         Field { name: "phase", values: sim.phases().iter().map(|&p| p as u8 as f64).collect() },
@@ -27,6 +27,11 @@ fn fields(sim: &Simulation) -> Vec<Field> {
     ];
     if let Some(d) = sim.damage() {
         out.push(Field { name: "damage", values: d.iter().map(|&v| v as f64).collect() });
+    }
+    if let Some(strength) = sim.intact_strength_pa() {
+        // The flaws the scene was drawn with (docs/model.md §7.7); NaN where a particle never fails.
+        let values = strength.iter().map(|s| s.map_or(f64::NAN, |v| v * MPA_PER_PA)).collect();
+        out.push(Field { name: "tensile_strength_mpa", values });
     }
     if let Some(m) = sim.mechanics() {
         let s = m.stress();

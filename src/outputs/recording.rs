@@ -190,6 +190,38 @@ fn f32_column(values: impl Iterator<Item = f64>) -> ArrayRef {
     Arc::new(Float32Array::from_iter_values(values.map(|v| v as f32)))
 }
 
+impl RerunObserver {
+    /// The intact strength of every particle, once (docs/model.md §7.7): a column of
+    /// `/sim/particles` in MPa (NaN where a particle never fails) and, when the scene draws a
+    /// scatter, `/sim/strength_map`, the flaws coloured from the weakest to the strongest.
+    fn log_strength(&self, rec: &Streams, strength_pa: &[Option<f64>], phases: &[u8], scattered: bool) -> Result<()> {
+        let mpa = strength_pa.iter().map(|s| s.map_or(f64::NAN, |v| v * MPA_PER_PA));
+        rec.log_static(
+            "/sim/particles",
+            &AnyValues::default().with_component_from_data("tensile_strength", f32_column(mpa)),
+        )?;
+        if !scattered {
+            return Ok(());
+        }
+        let (lo, hi) = strength_pa
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let colors = strength_pa.iter().zip(phases).map(|(s, &ph)| {
+            let c = match s {
+                Some(v) => colormap::viridis((v - lo) / (hi - lo).max(f64::MIN_POSITIVE)),
+                None => colormap::phase_color(ph),
+            };
+            rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
+        });
+        rec.log_static(
+            "/sim/strength_map",
+            &Points2D::new(self.positions.iter().copied()).with_radii([self.radius_mm]).with_colors(colors),
+        )?;
+        Ok(())
+    }
+}
+
 impl Observer for RerunObserver {
     fn start(&mut self, preset: &Preset, sim: &Simulation) -> Result<()> {
         let config = sim.config();
@@ -230,6 +262,7 @@ impl Observer for RerunObserver {
             with_stress: config.effects.contains(Effect::Shrinkage),
             with_cracks: config.effects.contains(Effect::Cracking),
             with_time_dependence: config.effects.contains(Effect::Creep) || config.effects.contains(Effect::Ageing),
+            with_flaws: config.effects.contains(Effect::Cracking) && config.fracture.scatter.cov > 0.0,
             half_extent_mm: (p.radius + p.dx) * MM_PER_M,
         };
         let layout = blueprint::build(layout)?;
@@ -274,6 +307,9 @@ impl Observer for RerunObserver {
                 rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
             })),
         )?;
+        if let Some(strength) = sim.intact_strength_pa() {
+            self.log_strength(&rec, &strength, &phases, config.fracture.scatter.cov > 0.0)?;
+        }
         let outlines: Vec<Vec<[f32; 2]>> = sim
             .meso()
             .aggregates

@@ -715,6 +715,15 @@ impl Simulation {
         &self.strength_pa
     }
 
+    /// The intact 28-day tensile strength (Pa) of each real particle: its phase's, times its
+    /// scatter factor (docs/model.md §7.7) and a strip's weak zone (§7.4); `None` where it never
+    /// fails (aggregate, steel, grips). Unlike `strength_pa` it stays as the particle softens:
+    /// the flaws the scene was drawn with. With `cracking`.
+    pub fn intact_strength_pa(&self) -> Option<Vec<Option<f64>>> {
+        let f = self.fracture.as_ref()?;
+        Some(f.law_of.iter().map(|law| law.map(|k| f.laws[k as usize].strength_pa[0])).collect())
+    }
+
     /// The energy dissipated by fracture so far (J per m of thickness), with `cracking`.
     pub fn dissipated_energy_j_per_m(&self) -> Option<f64> {
         self.fracture.as_ref().map(|f| f.dissipated_j_per_m)
