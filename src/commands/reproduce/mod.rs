@@ -317,23 +317,24 @@ pub fn reproduce(request: &ReproduceRequest, stop: &(dyn Fn() -> bool + Sync)) -
             let _ = std::fs::remove_file(partial_path(&file));
         }
     }
+    // Runs that describe the same run (a seed's baseline under its four family names) are
+    // simulated once, each writing its own files.
+    let pending: Vec<&Preset> = todo.iter().map(|&k| &presets[k]).collect();
+    let groups = same_run_groups(&pending);
     if !request.quiet {
         eprintln!(
-            "reproduce: {} runs ({} schemes × {} seeds × {} physics); {} to run, {kept} kept from before",
+            "reproduce: {} runs ({} schemes × {} seeds × {} physics); {} to run as {} simulations, {kept} kept from before",
             runs.len(),
             plan.schemes.len(),
             plan.seeds.len(),
             plan.physics.len(),
-            todo.len()
+            todo.len(),
+            groups.len()
         );
     }
     let started = Instant::now();
     let cpu_before = process_cpu_s();
     let done = AtomicUsize::new(0);
-    // Runs that describe the same run (a seed's baseline under its four family names) are
-    // simulated once, each writing its own files.
-    let pending: Vec<&Preset> = todo.iter().map(|&k| &presets[k]).collect();
-    let groups = same_run_groups(&pending);
     let (outcomes, spread) = run_batch(
         groups.len(),
         request.jobs,
