@@ -102,13 +102,8 @@ fn csv_and_vtk_exports_hold_the_solver_fields() {
     assert_eq!(csv.column("damage"), damage);
     // D1 draws no scatter: each phase's strength (MPa) where it can fail, NaN in the aggregates.
     let m = &sim.config().materials;
-    for ((s, ph), phase) in csv.column("tensile_strength_mpa").iter().zip(&phases).zip(sim.phases()) {
-        let nominal = match *ph as u8 {
-            0 => m.mortar.tensile_strength_pa,
-            1 => m.itz.tensile_strength_pa,
-            _ => None,
-        };
-        match nominal {
+    for (s, &phase) in csv.column("tensile_strength_mpa").iter().zip(sim.phases()) {
+        match m.of(phase).tensile_strength_pa {
             Some(ft) => assert!((s - ft * 1e-6).abs() < 1e-12, "{phase:?}: {s} MPa against {ft} Pa"),
             None => assert!(s.is_nan(), "{phase:?}: {s}"),
         }

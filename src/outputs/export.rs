@@ -28,9 +28,7 @@ fn fields(sim: &Simulation) -> Vec<Field> {
     if let Some(d) = sim.damage() {
         out.push(Field { name: "damage", values: d.iter().map(|&v| v as f64).collect() });
     }
-    if let Some(strength) = sim.intact_strength_pa() {
-        // The flaws the scene was drawn with (docs/model.md §7.7); NaN where a particle never fails.
-        let values = strength.iter().map(|s| s.map_or(f64::NAN, |v| v * MPA_PER_PA)).collect();
+    if let Some(values) = super::intact_strength_mpa(sim) {
         out.push(Field { name: "tensile_strength_mpa", values });
     }
     if let Some(m) = sim.mechanics() {

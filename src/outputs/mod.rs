@@ -20,7 +20,15 @@ use std::time::Duration;
 use anyhow::Result;
 
 use crate::config::Preset;
+use crate::solver::units::MPA_PER_PA;
 use crate::solver::{Simulation, StageCounts, StepMetrics};
+
+/// The intact strength of each real particle in MPa as the recording and the exports write it:
+/// NaN where a particle never fails (docs/model.md §7.7, §14). With `cracking`.
+pub fn intact_strength_mpa(sim: &Simulation) -> Option<Vec<f64>> {
+    let strength = sim.intact_strength_pa()?;
+    Some(strength.iter().map(|s| s.map_or(f64::NAN, |v| v * MPA_PER_PA)).collect())
+}
 
 /// Severity of a log line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

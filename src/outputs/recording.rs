@@ -194,23 +194,23 @@ impl RerunObserver {
     /// The intact strength of every particle, once (docs/model.md §7.7): a column of
     /// `/sim/particles` in MPa (NaN where a particle never fails) and, when the scene draws a
     /// scatter, `/sim/strength_map`, the flaws coloured from the weakest to the strongest.
-    fn log_strength(&self, rec: &Streams, strength_pa: &[Option<f64>], phases: &[u8], scattered: bool) -> Result<()> {
-        let mpa = strength_pa.iter().map(|s| s.map_or(f64::NAN, |v| v * MPA_PER_PA));
+    fn log_strength(&self, rec: &Streams, strength_mpa: &[f64], phases: &[u8], scattered: bool) -> Result<()> {
         rec.log_static(
             "/sim/particles",
-            &AnyValues::default().with_component_from_data("tensile_strength", f32_column(mpa)),
+            &AnyValues::default()
+                .with_component_from_data("tensile_strength", f32_column(strength_mpa.iter().copied())),
         )?;
         if !scattered {
             return Ok(());
         }
-        let (lo, hi) = strength_pa
-            .iter()
-            .flatten()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-        let colors = strength_pa.iter().zip(phases).map(|(s, &ph)| {
-            let c = match s {
-                Some(v) => colormap::viridis((v - lo) / (hi - lo).max(f64::MIN_POSITIVE)),
-                None => colormap::phase_color(ph),
+        // (f64::min and max pass over the NaN of the particles that never fail.)
+        let (lo, hi) =
+            strength_mpa.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let colors = strength_mpa.iter().zip(phases).map(|(&v, &ph)| {
+            let c = if v.is_nan() {
+                colormap::phase_color(ph)
+            } else {
+                colormap::viridis((v - lo) / (hi - lo).max(f64::MIN_POSITIVE))
             };
             rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
         });
@@ -258,11 +258,13 @@ impl Observer for RerunObserver {
         let rec = Streams { file, viewer };
         let p = sim.particles();
         // The views show the disk and one spacing around it.
+        // The scene draws flaws: a map of them and its tab (docs/model.md §7.7).
+        let scattered = config.effects.contains(Effect::Cracking) && config.fracture.scatter.cov > 0.0;
         let layout = Layout {
             with_stress: config.effects.contains(Effect::Shrinkage),
             with_cracks: config.effects.contains(Effect::Cracking),
             with_time_dependence: config.effects.contains(Effect::Creep) || config.effects.contains(Effect::Ageing),
-            with_flaws: config.effects.contains(Effect::Cracking) && config.fracture.scatter.cov > 0.0,
+            with_flaws: scattered,
             half_extent_mm: (p.radius + p.dx) * MM_PER_M,
         };
         let layout = blueprint::build(layout)?;
@@ -307,8 +309,8 @@ impl Observer for RerunObserver {
                 rerun::Color::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])
             })),
         )?;
-        if let Some(strength) = sim.intact_strength_pa() {
-            self.log_strength(&rec, &strength, &phases, config.fracture.scatter.cov > 0.0)?;
+        if let Some(strength) = super::intact_strength_mpa(sim) {
+            self.log_strength(&rec, &strength, &phases, scattered)?;
         }
         let outlines: Vec<Vec<[f32; 2]>> = sim
             .meso()
