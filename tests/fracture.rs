@@ -152,43 +152,45 @@ fn ring_hoop_per_strain(ring: &workbench::solver::SimulationConfig) -> (f64, imp
     (a, move |r: f64| (1.0 + nu) / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r)))
 }
 
-/// The restrained ring of ASTM C1581 in cross-section (docs/model.md §7.5), steel core a = 30 mm
-/// in a mortar disk b = 50 mm, under a uniform humidity drop e = α Δh. The elastic solution: the
-/// interface pressure p = (1 + ν) e / [(1 + ν)/E · ((1 − 2ν) a² + b²)/(b² − a²) + (1 + ν_s)(1 − 2ν_s)/E_s],
-/// σ_θ(r) = p a²/(b² − a²) (1 + b²/r²), largest at the inner face, where the ring first cracks
-/// when σ_θ(a) = f_t.
-#[test]
-fn restrained_ring_against_its_elastic_solution() {
-    let config = |dx_mm: f64, sets: &[&str]| {
-        let dx = format!("geometry.dx_mm={dx_mm}");
-        // The elastic solution is for one strength everywhere: the preset's scatter off.
-        let all: Vec<&str> =
-            [dx.as_str(), "drying.field=\"uniform\"", "cracks.strength_cov=0"].iter().chain(sets).copied().collect();
-        common::config("ring", &all)
-    };
-    let ring = config(1.0, &[]);
-    let (a, hoop_per_strain) = ring_hoop_per_strain(&ring);
-    let (b, alpha) = (ring.radius_m, ring.alpha);
-    let ft = ring.materials.mortar.tensile_strength_pa.unwrap();
-    let dh_first_crack = ft / (hoop_per_strain(a) * alpha);
+/// The ring preset at `dx_mm` under a uniform humidity drop with one strength everywhere (the
+/// elastic solution is for that: the preset's scatter off), and `sets`.
+fn uniform_ring(dx_mm: f64, sets: &[&str]) -> workbench::solver::SimulationConfig {
+    let dx = format!("geometry.dx_mm={dx_mm}");
+    let all: Vec<&str> =
+        [dx.as_str(), "drying.field=\"uniform\"", "cracks.strength_cov=0"].iter().chain(sets).copied().collect();
+    common::config("ring", &all)
+}
 
-    // One elastic solve at Δh = 0.25 (no cracking) at dx = 1 mm: the hoop stress through the
-    // annulus, in the mortar (the core's cut cells are the core's).
-    let dh = 0.25;
-    let one_step = config(
-        1.0,
-        &[
-            "effects=[\"diffusion\", \"shrinkage\"]",
-            "drying.t_end_days=0.01",
-            "drying.h_boundary=0.75",
-            "numerics.dt_s=864",
-            "mechanics.tolerance=1e-8",
-        ],
-    );
+/// The hoop stress over the elastic solution after one elastic solve at Δh = 0.25 (no
+/// cracking) at dx = 1 mm: the mean of the mortar row against the core (r < a + 1 mm), its
+/// lowest and highest particle, and the mean through the annulus 2 mm off both faces.
+struct HoopRatios {
+    inner: f64,
+    lowest: f64,
+    highest: f64,
+    annulus: f64,
+}
+
+fn ring_elastic_hoop(sets: &[&str]) -> HoopRatios {
+    let elastic: Vec<&str> = [
+        "effects=[\"diffusion\", \"shrinkage\"]",
+        "drying.t_end_days=0.01",
+        "drying.h_boundary=0.75",
+        "numerics.dt_s=864",
+        "mechanics.tolerance=1e-8",
+    ]
+    .iter()
+    .chain(sets)
+    .copied()
+    .collect();
+    let one_step = uniform_ring(1.0, &elastic);
+    let (a, hoop_per_strain) = ring_hoop_per_strain(&one_step);
+    let (b, alpha, dh) = (one_step.radius_m, one_step.alpha, 0.25);
     let mut sim = Simulation::new(one_step).unwrap();
     while sim.step().unwrap().is_some() {}
     let p = sim.particles().clone();
     let stress = sim.mechanics().unwrap().stress().to_vec();
+    // The mortar (the core's cut cells are the core's).
     let mortar: Vec<usize> =
         (0..p.n_real).filter(|&i| sim.phases()[i] == workbench::solver::meso::Phase::Mortar).collect();
     let ratio = |i: usize| {
@@ -202,52 +204,95 @@ fn restrained_ring_against_its_elastic_solution() {
         let sel: Vec<f64> = mortar.iter().filter(|&&i| (lo..hi).contains(&p.radius_of(i))).map(|&i| ratio(i)).collect();
         sel.iter().sum::<f64>() / sel.len() as f64
     };
-    let (inner, annulus) = (mean(a, a + 1e-3), mean(a + 2e-3, b - 2e-3));
     let row: Vec<f64> = mortar.iter().filter(|&&i| p.radius_of(i) < a + 1e-3).map(|&i| ratio(i)).collect();
     let (lowest, highest) = row.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+    let h = HoopRatios { inner: mean(a, a + 1e-3), lowest, highest, annulus: mean(a + 2e-3, b - 2e-3) };
     println!(
-        "σ_θ / exact: inner mortar row {inner:.4} (particles {lowest:.3} to {highest:.3}), annulus 2 mm off both \
-         faces {annulus:.4}"
+        "{sets:?}: σ_θ / exact: inner mortar row {:.4} (particles {lowest:.3} to {highest:.3}), annulus 2 mm off both \
+         faces {:.4}",
+        h.inner, h.annulus
     );
+    h
+}
+
+/// The humidity drop at the ring's first crack under the uniform drop over a day, over the
+/// elastic solution's f_t / (α σ_θ(a) per unit strain).
+fn ring_first_crack(dx_mm: f64, sets: &[&str]) -> f64 {
+    let all: Vec<&str> = ["drying.t_end_days=1", "numerics.dt_max_s=60"].iter().chain(sets).copied().collect();
+    let config = uniform_ring(dx_mm, &all);
+    let (a, hoop_per_strain) = ring_hoop_per_strain(&config);
+    let dh_first_crack = config.materials.mortar.tensile_strength_pa.unwrap() / (hoop_per_strain(a) * config.alpha);
+    let mut sim = Simulation::new(config).unwrap();
+    let h0 = sim.config().h0;
+    while let Some(report) = sim.step().unwrap() {
+        if report.fracture.events > 0 {
+            let first = h0 - sim.humidity()[0];
+            println!(
+                "dx {dx_mm} mm, {sets:?}: first crack at Δh = {first:.4}; elastic solution {dh_first_crack:.4} ({:+.1} %)",
+                100.0 * (first / dh_first_crack - 1.0)
+            );
+            return first / dh_first_crack;
+        }
+    }
+    panic!("the ring does not crack at dx = {dx_mm} mm")
+}
+
+/// The restrained ring of ASTM C1581 in cross-section (docs/model.md §7.5), steel core a = 30 mm
+/// in a mortar disk b = 50 mm, under a uniform humidity drop e = α Δh. The elastic solution: the
+/// interface pressure p = (1 + ν) e / [(1 + ν)/E · ((1 − 2ν) a² + b²)/(b² − a²) + (1 + ν_s)(1 − 2ν_s)/E_s],
+/// σ_θ(r) = p a²/(b² − a²) (1 + b²/r²), largest at the inner face, where the ring first cracks
+/// when σ_θ(a) = f_t.
+#[test]
+fn restrained_ring_against_its_elastic_solution() {
+    let h = ring_elastic_hoop(&[]);
     assert!(
-        (annulus - 1.0).abs() < 0.03,
+        (h.annulus - 1.0).abs() < 0.03,
         "annulus hoop stress {:.2} % off the elastic solution",
-        100.0 * (annulus - 1.0)
+        100.0 * (h.annulus - 1.0)
     );
     // The row against the 7× stiffer core reads its strain from the mortar side (docs/model.md
     // §6). Beside the core's cut cells it reads 3 % under the elastic solution on average
     // (their Hill blend is a little softer than steel along the surface, §7.5): within 5 %.
-    assert!((inner - 1.0).abs() < 0.05, "inner row at {inner:.4} of the elastic hoop stress");
+    assert!((h.inner - 1.0).abs() < 0.05, "inner row at {:.4} of the elastic hoop stress", h.inner);
     // No particle behind a bulge of the lattice's staircase any more (that one read 1.13).
-    assert!(highest < 1.05 && lowest > 0.85, "inner row from {lowest:.3} to {highest:.3} of the exact");
+    assert!(h.highest < 1.05 && h.lowest > 0.85, "inner row from {:.3} to {:.3} of the exact", h.lowest, h.highest);
 
-    // The uniform drop over a day, with cracking: the humidity drop at the first crack.
-    let first_crack = |dx_mm: f64, surface: &str| {
-        let surface = format!("ring.core_surface=\"{surface}\"");
-        let mut sim =
-            Simulation::new(config(dx_mm, &["drying.t_end_days=1", "numerics.dt_max_s=60", &surface])).unwrap();
-        let h0 = sim.config().h0;
-        while let Some(report) = sim.step().unwrap() {
-            if report.fracture.events > 0 {
-                let first = h0 - sim.humidity()[0];
-                println!(
-                    "dx {dx_mm} mm, {surface}: first crack at Δh = {first:.4}; elastic solution {dh_first_crack:.4} ({:+.1} %)",
-                    100.0 * (first / dh_first_crack - 1.0)
-                );
-                return first / dh_first_crack;
-            }
-        }
-        panic!("the ring does not crack at dx = {dx_mm} mm")
-    };
     // The issue's 2 % at the preset's dx = 0.5 mm. At 1 mm the mortar particle nearest the core
     // sits half a spacing out, where σ_θ is 2.4 % below its peak at r = a: within 3 %.
-    let (fine, coarse) = (first_crack(0.5, "cut_cells"), first_crack(1.0, "cut_cells"));
+    let (fine, coarse) = (ring_first_crack(0.5, &[]), ring_first_crack(1.0, &[]));
     assert!((fine - 1.0).abs() < 0.02, "dx 0.5 mm: first crack at {fine:.4} of the elastic solution");
     assert!((coarse - 1.0).abs() < 0.03, "dx 1 mm: first crack at {coarse:.4} of the elastic solution");
     // On the lattice's staircase it starts where the surface bulges, early by that particle's
     // excess (measured −6.7 %): the difference the cut cells make.
-    let stair = first_crack(1.0, "staircase");
+    let stair = ring_first_crack(1.0, &["ring.core_surface=\"staircase\""]);
     assert!(stair < 0.96 && stair > 0.9, "staircase: first crack at {stair:.4} of the elastic solution");
+}
+
+/// The ring resting on a sliding core (`ring.core_contact = "sliding"`, docs/model.md §7.5): the
+/// core's radial springs, of the steel disk's stiffness 2(λ_s + μ_s)/a, give the same elastic
+/// solution as the bonded core (an axisymmetric load puts no shear on the interface), so the
+/// annulus's hoop stress and the first crack meet it as the bonded ring's do; the cut cells are
+/// the mortar of their share, the rest void, so the mortar's inner face lies where the circle
+/// is. On the lattice's staircase the face is a free staircase of cells, whose corners
+/// concentrate the hoop stress: the ring cracks far too early there.
+#[test]
+fn a_ring_sliding_on_its_core_meets_the_same_elastic_solution() {
+    let sliding = "ring.core_contact=\"sliding\"";
+    let h = ring_elastic_hoop(&[sliding]);
+    assert!(
+        (h.annulus - 1.0).abs() < 0.03,
+        "annulus hoop stress {:.2} % off the elastic solution",
+        100.0 * (h.annulus - 1.0)
+    );
+    // Beside the cut cells' mortar the face's row reads the exact stress (measured 1.001, its
+    // particles 0.98 to 1.04).
+    assert!((h.inner - 1.0).abs() < 0.03, "inner row at {:.4} of the elastic hoop stress", h.inner);
+    assert!(h.highest < 1.06 && h.lowest > 0.94, "inner row from {:.3} to {:.3} of the exact", h.lowest, h.highest);
+    let (fine, coarse) = (ring_first_crack(0.5, &[sliding]), ring_first_crack(1.0, &[sliding]));
+    assert!((fine - 1.0).abs() < 0.02, "dx 0.5 mm: first crack at {fine:.4} of the elastic solution");
+    assert!((coarse - 1.0).abs() < 0.03, "dx 1 mm: first crack at {coarse:.4} of the elastic solution");
+    let stair = ring_first_crack(1.0, &[sliding, "ring.core_surface=\"staircase\""]);
+    assert!(stair < 0.8, "a free staircase face: first crack at {stair:.4} of the elastic solution");
 }
 
 /// With a scattered strength (`cracks.strength_cov`, docs/model.md §7.7) the ring under a uniform

@@ -188,6 +188,18 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
     let err = load_with(&["mechanics.solver=\"dynamic_relaxation\""]).unwrap_err();
     assert!(err.to_string().contains("cracks.model") && err.to_string().contains("\"strength\""), "{err}");
     assert!(load_with(&["mechanics.solver=\"dynamic_relaxation\"", "cracks.model=\"strength\""]).is_ok());
+    // The ring's sliding core is a term of the CG's operator; its name is one of two.
+    let ring = |sets: &[&str]| load_preset_with("ring", sets);
+    let err = ring(&[
+        "ring.core_contact=\"sliding\"",
+        "mechanics.solver=\"dynamic_relaxation\"",
+        "cracks.model=\"strength\"",
+    ])
+    .unwrap_err();
+    assert!(err.to_string().contains("ring.core_contact") && err.to_string().contains("total_lagrangian_cg"), "{err}");
+    let err = ring(&["ring.core_contact=\"glued\""]).unwrap_err();
+    assert!(err.to_string().contains("\"bonded\", \"sliding\""), "{err}");
+    assert!(ring(&["ring.core_contact=\"sliding\""]).is_ok());
     let strip = |sets: &[&str]| load_preset_with("strip", sets);
     let err = strip(&["strip.width_mm=10.3"]).unwrap_err();
     assert!(err.to_string().contains("strip.width_mm") && err.to_string().contains("whole number"), "{err}");

@@ -15,7 +15,7 @@ use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
 use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane, StepStart};
 use crate::solver::meso::InclusionSurface;
-use crate::solver::{Effect, HumidityField};
+use crate::solver::{CoreContact, Effect, HumidityField};
 
 /// What a key accepts.
 #[derive(Clone, Copy, Debug)]
@@ -89,6 +89,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("strip.weak_strength_ratio", real(0.0, 1.0, true, false), "strength at mid-length over the full strength"),
     key("ring.core_diameter_mm", real(0.0, 10_000.0, true, false), "diameter of the ring's core (mm)"),
     key("ring.core_surface", Range::OneOf(variant_names::<InclusionSurface>), "how the core's circle meets the lattice: its cut cells blended, or the lattice's staircase (docs/model.md §2)"),
+    key("ring.core_contact", Range::OneOf(variant_names::<CoreContact>), "how the mortar holds to the core: bonded, or sliding on it (radial springs of the core's stiffness, no shear; docs/model.md §7.5)"),
     key("aggregates.pa", real(0.0, 1.0, false, true), "aggregate area fraction"),
     key("aggregates.d_min_mm", real(0.0, 1000.0, true, false), "smallest aggregate diameter (mm)"),
     key("aggregates.d_max_mm", real(0.0, 1000.0, true, false), "largest aggregate diameter (mm)"),

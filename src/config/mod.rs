@@ -299,6 +299,7 @@ impl Preset {
                 Shape::Ring {
                     core_radius_m: 0.5 * M_PER_MM * s.ring.core_diameter_mm,
                     core_surface: s.ring.core_surface,
+                    core_contact: s.ring.core_contact,
                 },
                 0.5 * M_PER_MM * s.geometry.diameter_mm,
             ),

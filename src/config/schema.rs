@@ -10,7 +10,7 @@ use crate::solver::fracture::CrackModel;
 use crate::solver::kernel::KernelKind;
 use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane, StepStart};
 use crate::solver::meso::InclusionSurface;
-use crate::solver::{Effect, HumidityField};
+use crate::solver::{CoreContact, Effect, HumidityField};
 
 /// A whole preset after inheritance and `--set` overrides: every key typed, defaults filled.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -139,13 +139,14 @@ impl Default for Strip {
 pub struct Ring {
     pub core_diameter_mm: f64,
     pub core_surface: InclusionSurface,
+    pub core_contact: CoreContact,
 }
 
 impl Default for Ring {
     fn default() -> Self {
         // A 60 mm core in the 100 mm disk: a mortar annulus 20 mm thick. The core's surface
         // where its circle is, not on the lattice's staircase (docs/model.md §2, §7.5).
-        Ring { core_diameter_mm: 60.0, core_surface: InclusionSurface::CutCells }
+        Ring { core_diameter_mm: 60.0, core_surface: InclusionSurface::CutCells, core_contact: CoreContact::Bonded }
     }
 }
 

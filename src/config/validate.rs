@@ -12,7 +12,7 @@ use crate::solver::creep::{BasicCreep, CreepModel, KelvinChain};
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::CrackModel;
 use crate::solver::mechanics::{MechanicsSolverKind, Plane};
-use crate::solver::Effect;
+use crate::solver::{CoreContact, Effect};
 
 /// Flattens a table into dotted leaf paths (arrays are leaves).
 pub fn flatten(prefix: &str, table: &Table, out: &mut Vec<(String, Value)>) {
@@ -339,6 +339,14 @@ fn check_ring(scene: &Scene) -> Result<(), PresetError> {
         return invalid(
             "ring.core_diameter_mm",
             format!("= {} (allowed: {} to geometry.diameter_mm − 8·dx = {})", number(core), number(lo), number(hi)),
+        );
+    }
+    if scene.ring.core_contact == CoreContact::Sliding
+        && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg
+    {
+        return invalid(
+            "ring.core_contact",
+            "= \"sliding\" needs mechanics.solver = \"total_lagrangian_cg\" (the core's springs are terms of that operator; allowed with \"dynamic_relaxation\": \"bonded\")".into(),
         );
     }
     Ok(())

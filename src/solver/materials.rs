@@ -25,6 +25,13 @@ pub struct PhaseMaterial {
 }
 
 impl PhaseMaterial {
+    /// This material filling `share` of a cell whose rest is void (a cell a sliding core's
+    /// surface cuts, docs/model.md §7.5): the stiffness, and with it the shrinkage stress, in
+    /// proportion.
+    pub fn with_share(&self, share: f64) -> PhaseMaterial {
+        PhaseMaterial { youngs_modulus_pa: share * self.youngs_modulus_pa, ..*self }
+    }
+
     /// A particle whose cell `phase` fills to `share` and the mortar the rest (docs/model.md
     /// §2): stiffness and diffusivity the Hill average (the mean of the parallel and the series
     /// mixture, for a layer that is loaded both along and across), density and shrinkage the

@@ -44,7 +44,7 @@ use fracture::{CrackModel, SawTooth, SawToothError};
 use geometry::{LatticeFrame, ParticleSet};
 use kernel::{Kernel, KernelKind};
 use materials::{Materials, PhaseMaterial};
-use mechanics::{Mechanics, MechanicsOptions, PairRule, SolveReport};
+use mechanics::{CoreSupport, Mechanics, MechanicsOptions, PairRule, SolveReport};
 use meso::{MesoConfig, MesoError, MesoStructure, Phase, PhaseMap};
 use neighbours::NeighbourList;
 
@@ -119,8 +119,20 @@ pub enum Shape {
     /// The restrained ring of ASTM C1581 in cross-section: the disk of `radius_m` with a core of
     /// `core_radius_m` that takes the aggregate phase's properties (the preset makes them steel's)
     /// and no ITZ, so that the mortar annulus shrinks onto a core that does not; `core_surface`
-    /// says how the core's circle meets the lattice.
-    Ring { core_radius_m: f64, core_surface: meso::InclusionSurface },
+    /// says how the core's circle meets the lattice, `core_contact` how the mortar holds to it.
+    Ring { core_radius_m: f64, core_surface: meso::InclusionSurface, core_contact: CoreContact },
+}
+
+/// How the ring's mortar meets its core (docs/model.md §7.5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CoreContact {
+    /// Bonded: the core is part of the body, every pair across its surface carrying shear.
+    #[default]
+    Bonded,
+    /// Sliding: the core leaves the body and holds the mortar's inner face by radial springs of
+    /// its own stiffness, without shear (its particles are on the lattice's staircase).
+    Sliding,
 }
 
 /// A strip along x, gripped at both ends (u_x = 0 over the grips; u_y held at one grip
@@ -492,7 +504,7 @@ impl Simulation {
         }
         let (meso, itz_thickness, surface) = match config.shape {
             // The ring's core is one inclusion at the centre, against the mortar directly.
-            Shape::Ring { core_radius_m, core_surface } => (
+            Shape::Ring { core_radius_m, core_surface, .. } => (
                 MesoStructure {
                     aggregates: vec![meso::Aggregate { x: 0.0, y: 0.0, radius: core_radius_m }],
                     area_fraction: (core_radius_m / config.radius_m).powi(2),
@@ -536,10 +548,35 @@ impl Simulation {
             _ => config.time.dt_initial_s,
         };
 
-        let mut mechanics = config
-            .effects
-            .contains(Effect::Shrinkage)
-            .then(|| Mechanics::new(&particles, &neighbours, &kernel, &materials, config.alpha, config.mechanics));
+        // A sliding core leaves the body: its whole cells are held out of the mechanics, and a
+        // cell its circle cuts is the mortar of its share, the rest void (docs/model.md §7.5).
+        let sliding_core = match config.shape {
+            Shape::Ring { core_radius_m, core_contact: CoreContact::Sliding, .. } => {
+                let held: Vec<bool> =
+                    (0..particles.n_real).map(|i| phases[i] == Phase::Aggregate && share[i] >= 1.0).collect();
+                let steel = config.materials.aggregate;
+                Some((
+                    held,
+                    CoreSupport::solid([0.0, 0.0], core_radius_m, steel.youngs_modulus_pa, steel.poisson_ratio),
+                ))
+            }
+            _ => None,
+        };
+        let mechanical_materials = match &sliding_core {
+            Some(_) => (0..materials.len())
+                .map(|i| match phases[i] {
+                    Phase::Aggregate => config.materials.mortar.with_share(1.0 - share[i]),
+                    _ => materials[i],
+                })
+                .collect(),
+            None => materials.clone(),
+        };
+        let mut mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
+            Mechanics::new(&particles, &neighbours, &kernel, &mechanical_materials, config.alpha, config.mechanics)
+        });
+        if let (Some((held, support)), Some(m)) = (&sliding_core, mechanics.as_mut()) {
+            m.rest_on_core(held, *support);
+        }
         let grips = match config.shape {
             Shape::Strip(strip) => Some(strip_grips(&particles, &strip)),
             _ => None,
@@ -547,6 +584,7 @@ impl Simulation {
         if let (Some(grips), Some(m)) = (&grips, mechanics.as_mut()) {
             m.set_fixed(held_components(&particles, grips));
         }
+
         let fracture = if config.effects.contains(Effect::Cracking) {
             let state = fracture_state(&config, &particles, &phases, &materials, grips.as_deref())?;
             if config.fracture.model == CrackModel::CrackBand {

@@ -36,6 +36,7 @@ mod coarse;
 mod dynamic_relaxation;
 mod history;
 mod lattice;
+mod support;
 mod total_lagrangian;
 mod visibility;
 
@@ -49,6 +50,8 @@ use super::materials::PhaseMaterial;
 use super::neighbours::NeighbourList;
 use axial::AxialPlane;
 use history::History;
+pub use support::CoreSupport;
+use support::Support;
 use total_lagrangian::{PairActivity, TotalLagrangian};
 use visibility::Visibility;
 
@@ -271,29 +274,49 @@ pub(super) struct Model {
     stiffness: Vec<f64>,
     /// The crossed particles of every pair, under [`PairRule::Visibility`].
     visibility: Option<Visibility>,
-    /// Displacement components held at zero (grips), if any; then the body has no rigid modes
-    /// to remove.
+    /// Displacement components held at zero (grips, a sliding core's particles), if any.
     fixed: Option<Vec<[bool; 2]>>,
+    /// The particles outside the body (a sliding core's): held at zero, every pair to them cut.
+    held: Vec<bool>,
+    /// The motions the energy does not see, removed after each solve.
+    rigid: RigidModes,
     tl: TotalLagrangian,
     kernel: Kernel,
 }
 
+/// The rigid motions of the body that its energy does not see (docs/model.md §6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RigidModes {
+    /// A free body: two translations and a rotation.
+    Free,
+    /// Grips hold it: none.
+    None,
+    /// A sliding core holds it radially: the rotation about the core's centre.
+    RotationAbout([f64; 2]),
+}
+
 /// The pair activities of a model's current state, from its fields (so that the operator can
 /// be rebuilt while they are borrowed).
-fn activity<'a>(intact: &'a [bool], stiffness: &'a [f64], visibility: Option<&'a Visibility>) -> PairActivity<'a> {
+fn activity<'a>(
+    intact: &'a [bool],
+    held: &'a [bool],
+    stiffness: &'a [f64],
+    visibility: Option<&'a Visibility>,
+) -> PairActivity<'a> {
     // (The seed's rule never leaves the lattice masks; only the crack band's damage does.)
     let lattice_exact = visibility.is_none() || stiffness.iter().all(|&s| s == 1.0);
-    PairActivity { intact, visible: visibility.map(|v| (stiffness, v)), lattice_exact }
+    PairActivity { intact, held, visible: visibility.map(|v| (stiffness, v)), lattice_exact }
 }
 
 impl Model {
-    /// Removes the mean translation and rotation of the intact particles (the free body's
-    /// rigid modes, docs/model.md §6), which the energy does not see.
+    /// Removes the rigid motion of the intact particles that the energy does not see
+    /// (docs/model.md §6): a free body's mean translation and rotation, a sliding ring's
+    /// rotation about its core.
     fn remove_rigid_motion(&self, u: &mut [[f64; 2]]) {
-        if self.fixed.is_some() {
+        if self.rigid == RigidModes::None {
             return;
         }
-        let active: Vec<usize> = (0..self.topo.n).filter(|&i| self.intact[i]).collect();
+        let active: Vec<usize> = (0..self.topo.n).filter(|&i| self.intact[i] && !self.held[i]).collect();
         if active.is_empty() {
             return;
         }
@@ -306,8 +329,11 @@ impl Model {
             tx += u[i][0];
             ty += u[i][1];
         }
-        let (cx, cy, tx, ty) = (cx / m, cy / m, tx / m, ty / m);
-        // Least-squares rotation ω about the centroid: Σ r × (u − t) / Σ |r|².
+        let (cx, cy, tx, ty) = match self.rigid {
+            RigidModes::RotationAbout([x, y]) => (x, y, 0.0, 0.0),
+            _ => (cx / m, cy / m, tx / m, ty / m),
+        };
+        // Least-squares rotation ω about the centre: Σ r × (u − t) / Σ |r|².
         let (mut num, mut den) = (0.0, 0.0);
         for &i in &active {
             let (rx, ry) = (pos[i][0] - cx, pos[i][1] - cy);
@@ -447,6 +473,8 @@ impl Mechanics {
             stiffness: vec![1.0; n],
             visibility: None,
             fixed: None,
+            held: vec![false; n],
+            rigid: RigidModes::Free,
             tl,
             kernel: *kernel,
             topo,
@@ -566,7 +594,7 @@ impl Mechanics {
             PairRule::Ends => None,
             PairRule::Visibility => Some(Visibility::new(&m.topo)),
         };
-        m.tl.rebuild(&m.topo, activity(&m.intact, &m.stiffness, m.visibility.as_ref()), None);
+        m.tl.rebuild(&m.topo, activity(&m.intact, &m.held, &m.stiffness, m.visibility.as_ref()), None);
         self.solver.on_failure(&self.model, &[]);
     }
 
@@ -582,6 +610,32 @@ impl Mechanics {
             }
         }
         self.model.fixed = Some(fixed);
+        self.model.rigid = RigidModes::None;
+    }
+
+    /// Rests the body on a sliding core (docs/model.md §7.5): the particles of `core` leave
+    /// the mechanics (held at zero, every pair to them cut) and the particles of the body's face
+    /// against it take the core's radial springs, which carry no shear, so that the body can
+    /// slide round the core. Call before the first solve.
+    pub fn rest_on_core(&mut self, core: &[bool], support: CoreSupport) {
+        let m = &mut self.model;
+        assert_eq!(core.len(), m.topo.n);
+        m.held = core.to_vec();
+        for (u, &held) in self.u.iter_mut().zip(core) {
+            if held {
+                *u = [0.0; 2];
+            }
+        }
+        m.fixed = Some(core.iter().map(|&h| [h, h]).collect());
+        m.rigid = RigidModes::RotationAbout(support.centre);
+        m.tl.set_support(Support::new(&m.topo.pos, core, support, m.topo.dx));
+        m.tl.rebuild(&m.topo, activity(&m.intact, &m.held, &m.stiffness, m.visibility.as_ref()), None);
+        self.solver.on_failure(&self.model, &[]);
+    }
+
+    /// The particles of the body's face against a sliding core, if it rests on one.
+    pub fn core_face(&self) -> Option<&[u32]> {
+        self.model.tl.support().map(|s| s.face())
     }
 
     pub fn options(&self) -> MechanicsOptions {
@@ -635,7 +689,7 @@ impl Mechanics {
     /// them (a sliver or fragment of a few particles): they carry no stress.
     pub fn detached(&self) -> Vec<bool> {
         let m = &self.model;
-        (0..m.topo.n).map(|i| m.intact[i] && !m.tl.active[i]).collect()
+        (0..m.topo.n).map(|i| m.intact[i] && !m.held[i] && !m.tl.active[i]).collect()
     }
 
     /// σ_zz (Pa) of each particle at the last solve: under plane strain what holding the axis
@@ -780,7 +834,7 @@ impl Mechanics {
             }
         }
         let m = &mut self.model;
-        m.tl.rebuild(&m.topo, activity(&m.intact, &m.stiffness, m.visibility.as_ref()), Some(&touched));
+        m.tl.rebuild(&m.topo, activity(&m.intact, &m.held, &m.stiffness, m.visibility.as_ref()), Some(&touched));
         self.solver.on_failure(&self.model, &touched);
     }
 
@@ -1023,7 +1077,7 @@ mod tests {
             }
             let table = m.model.tl.lattice_pair_factors().to_vec();
             let m2 = &mut m.model;
-            m2.tl.rebuild(&m2.topo, activity(&m2.intact, &m2.stiffness, m2.visibility.as_ref()), None);
+            m2.tl.rebuild(&m2.topo, activity(&m2.intact, &m2.held, &m2.stiffness, m2.visibility.as_ref()), None);
             assert_eq!(table, m.model.tl.lattice_pair_factors(), "local rebuilds left a stale factor");
             assert!(table.iter().any(|&e| e > 0.0 && e < 1.0) && table.contains(&0.0));
         }
@@ -1172,7 +1226,7 @@ mod tests {
         m.fail(&second);
         let (diag, l, c) = (m.model.tl.diag.clone(), m.model.tl.l.clone(), m.model.tl.c_hg.clone());
         let m2 = &mut m.model;
-        m2.tl.rebuild(&m2.topo, activity(&m2.intact, &m2.stiffness, None), None);
+        m2.tl.rebuild(&m2.topo, activity(&m2.intact, &m2.held, &m2.stiffness, None), None);
         assert_eq!(diag, m.model.tl.diag);
         assert_eq!(l, m.model.tl.l);
         assert_eq!(c, m.model.tl.c_hg);
@@ -1337,6 +1391,122 @@ mod tests {
         assert!(
             third_predicted * 3 < third_plain,
             "the extrapolated start saved too little: {third_predicted} against {third_plain} iterations"
+        );
+    }
+
+    /// A mortar ring (10 mm radius) round a 6 mm steel core at 0.5 mm, bonded or resting on the
+    /// core's springs (sliding), with a two-level preconditioner.
+    fn ring(contact_sliding: bool) -> (Mechanics, Vec<bool>) {
+        let (dx, core_radius) = (0.25e-3, 6e-3);
+        let particles = ParticleSet::lattice_disk(0.01, dx, 0.0);
+        let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx);
+        let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+        let core: Vec<bool> =
+            (0..particles.n_real).map(|i| particles.x[i].hypot(particles.y[i]) < core_radius).collect();
+        let phases: Vec<Phase> = core.iter().map(|&c| if c { Phase::Aggregate } else { Phase::Mortar }).collect();
+        let mut materials = of_phases(&phases);
+        for (m, &c) in materials.iter_mut().zip(&core) {
+            if c {
+                (m.youngs_modulus_pa, m.poisson_ratio, m.shrinkage_ratio) = (200e9, 0.3, 0.0);
+            }
+        }
+        let options = MechanicsOptions { coarse_blocks: 4, tolerance: 1e-9, ..options() };
+        let mut m = Mechanics::new(&particles, &neighbours, &kernel, &materials, 2e-4, options);
+        if contact_sliding {
+            m.rest_on_core(&core, CoreSupport::solid([0.0, 0.0], core_radius, 200e9, 0.3));
+        }
+        (m, core)
+    }
+
+    /// On its sliding core a ring turns freely: a rotation of the mortar round the held core
+    /// loads nothing, where the bonded core resists it; both forms of the operator agree with
+    /// the springs in; and under a uniform shrinkage the sliding ring settles, its rotation
+    /// removed, with the bonded ring's hoop stress through the annulus (an axisymmetric load
+    /// puts no shear on the interface, so the two elastic solutions are the same).
+    #[test]
+    fn a_ring_on_a_sliding_core_turns_freely_and_shrinks_as_the_bonded_one() {
+        let mut hoop = Vec::new();
+        for sliding in [false, true] {
+            let (mut m, core) = ring(sliding);
+            let pos = m.model.topo.pos.clone();
+            let mortar = |u: &dyn Fn([f64; 2]) -> [f64; 2]| -> Vec<[f64; 2]> {
+                pos.iter().zip(&core).map(|(&p, &c)| if c { [0.0; 2] } else { u(p) }).collect()
+            };
+            let norm = |f: &[[f64; 2]]| -> f64 {
+                f.iter().zip(&core).filter(|(_, &c)| !c).map(|(v, _)| v[0] * v[0] + v[1] * v[1]).sum::<f64>().sqrt()
+            };
+            let mut force = vec![[0.0; 2]; m.len()];
+            m.model.tl.apply(
+                &m.model.topo,
+                &m.model.mat,
+                &mortar(&|p| [-1e-4 * p[1], 1e-4 * p[0]]),
+                Terms::Stiffness,
+                &mut force,
+            );
+            let turned = norm(&force);
+            m.model.tl.apply(
+                &m.model.topo,
+                &m.model.mat,
+                &mortar(&|p| [1e-4 * p[0], 1e-4 * p[1]]),
+                Terms::Stiffness,
+                &mut force,
+            );
+            let widened = norm(&force);
+            if sliding {
+                assert!(
+                    turned < 1e-6 * widened,
+                    "the sliding ring resists turning: {turned:.3e} against {widened:.3e}"
+                );
+                assert!(m.core_face().is_some_and(|f| f.len() > 60));
+                let difference = operator_difference(&mut m, Terms::Stiffness);
+                assert!(difference < 1e-6, "lattice and pair forms differ by {difference:.2e} with the springs");
+                m.set_lattice_operator(true);
+            } else {
+                assert!(turned > 0.1 * widened, "the bonded ring turns too freely: {turned:.3e} against {widened:.3e}");
+            }
+            m.set_humidity(&vec![0.8; m.len()], 1.0);
+            let r = m.solve();
+            assert!(r.converged, "sliding {sliding}: {r:?}");
+            // The rotation left about the centre, as a mean tangential displacement, against the
+            // mean radial one.
+            let (mut tangential, mut radial, mut count) = (0.0, 0.0, 0.0);
+            let (mut sum, mut n) = (0.0, 0.0);
+            for (i, &c) in core.iter().enumerate() {
+                let [x, y] = pos[i];
+                let r = x.hypot(y);
+                if c {
+                    if sliding {
+                        assert_eq!(m.u[i], [0.0; 2], "a held core particle moved");
+                    }
+                    continue;
+                }
+                tangential += (x * m.u[i][1] - y * m.u[i][0]) / r;
+                radial += (x * m.u[i][0] + y * m.u[i][1]) / r;
+                count += 1.0;
+                if (7.5e-3..8.5e-3).contains(&r) {
+                    let [sxx, syy, sxy] = m.stress[i];
+                    let (cs, sn) = (x / r, y / r);
+                    sum += sn * sn * sxx + cs * cs * syy - 2.0 * cs * sn * sxy;
+                    n += 1.0;
+                }
+            }
+            assert!(
+                (tangential / count).abs() < 1e-6 * (radial / count).abs(),
+                "rotation left: {tangential:e} against {radial:e}"
+            );
+            hoop.push(sum / n);
+        }
+        // The elastic solution (docs/model.md §7.5) at r = 8 mm, for e = α Δh of the mortar.
+        let mortar = of_phases(&[Phase::Mortar])[0];
+        let (e_m, nu, (a, b, r)) = (mortar.youngs_modulus_pa, mortar.poisson_ratio, (6e-3f64, 10e-3f64, 8e-3f64));
+        let strain = 2e-4 * mortar.shrinkage_ratio * 0.2;
+        let compliance = (1.0 + nu) / e_m * ((1.0 - 2.0 * nu) * a * a + b * b) / (b * b - a * a) + 1.3 * 0.4 / 200e9;
+        let exact = (1.0 + nu) * strain / compliance * a * a / (b * b - a * a) * (1.0 + b * b / (r * r));
+        let (bonded, sliding) = (hoop[0] / exact, hoop[1] / exact);
+        println!("hoop stress at r = 8 mm over the elastic solution: bonded {bonded:.4}, sliding {sliding:.4}");
+        assert!(
+            (bonded - 1.0).abs() < 0.04 && (sliding - 1.0).abs() < 0.04,
+            "bonded {bonded:.4}, sliding {sliding:.4}"
         );
     }
 }

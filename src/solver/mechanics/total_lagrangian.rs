@@ -21,6 +21,7 @@
 use rayon::prelude::*;
 
 use super::lattice::{self, LatticeStencil};
+use super::support::Support;
 use super::visibility::Visibility;
 use super::{InterfaceStrain, Materials, Terms, Topology};
 use crate::solver::linalg::CHUNK;
@@ -69,6 +70,8 @@ pub(super) struct TotalLagrangian {
     wx: [Vec<f64>; 2],
     /// Per particle: the spring of an inactive particle (0 when active).
     spring: Vec<f64>,
+    /// The sliding core's springs on the mortar's inner face, if the scene has one.
+    support: Option<Support>,
     /// Per particle: the 2×2 diagonal block of K, [xx, xy, yy].
     pub(super) diag: Vec<[f64; 3]>,
     /// Per particle: has a gradient and carries stress.
@@ -99,6 +102,9 @@ pub(super) struct TotalLagrangian {
 pub(super) struct PairActivity<'a> {
     /// η of each particle: intact or failed.
     pub(super) intact: &'a [bool],
+    /// The particles outside the body (a sliding core's, [`Support`]): every pair with one of
+    /// them at an end is cut, whatever the rule.
+    pub(super) held: &'a [bool],
     /// The crack-band model's rule (docs/model.md §7.2): η_ij = the square of the weakest
     /// stiffness factor on the pair's segment, ends included ([`Visibility::factor`]). `None`:
     /// the seed's η_ij = η_i η_j.
@@ -229,6 +235,7 @@ impl TotalLagrangian {
             wxx: std::array::from_fn(|_| vec![0.0; n]),
             wx: std::array::from_fn(|_| vec![0.0; n]),
             spring: vec![0.0; n],
+            support: None,
             diag: vec![[0.0; 3]; n],
             active: vec![false; n],
             scratch: std::sync::Mutex::new(Vec::new()),
@@ -247,7 +254,9 @@ impl TotalLagrangian {
             across,
             own_side: vec![None; n],
         };
-        op.rebuild(topo, PairActivity { intact: &vec![true; n], visible: None, lattice_exact: true }, None);
+        let everyone = vec![true; n];
+        let nobody = vec![false; n];
+        op.rebuild(topo, PairActivity { intact: &everyone, held: &nobody, visible: None, lattice_exact: true }, None);
         op
     }
 
@@ -333,6 +342,14 @@ impl TotalLagrangian {
                     let g = topo.grad_raw[p];
                     let s = topo.sep[p];
                     let r2 = s[0] * s[0] + s[1] * s[1];
+                    if pairs.held[i] || pairs.held[j] {
+                        pg[k] = [0.0; 2];
+                        pw[k] = 0.0;
+                        if let Some(e) = etas.get_mut(k) {
+                            *e = 0.0;
+                        }
+                        continue;
+                    }
                     match pairs.factor(p, i, j) {
                         None => {
                             let on = intact[i] && intact[j];
@@ -412,6 +429,7 @@ impl TotalLagrangian {
                 let det_visible = m_visible[0] * m_visible[3] - m_visible[1] * m_visible[2];
                 let lambda_min = smallest_eigenvalue(m_visible);
                 if !intact[i]
+                    || pairs.held[i]
                     || count < MIN_ACTIVE_PAIRS
                     || lambda_min < MIN_MOMENT
                     || det_visible.abs() < SINGULAR_MOMENT
@@ -448,7 +466,7 @@ impl TotalLagrangian {
                 if active { 0.0 } else { INACTIVE_SPRING * topo.youngs[i] * topo.volume / (topo.dx * topo.dx) };
             if let Some(grid) = self.lattice.as_mut() {
                 let cell = grid.stencil.cell_of[i] as usize;
-                grid.mask[cell] = if intact[i] { 1.0 } else { 0.0 };
+                grid.mask[cell] = if intact[i] && !pairs.held[i] { 1.0 } else { 0.0 };
                 grid.c_hg[cell] = c;
             }
         }
@@ -527,6 +545,20 @@ impl TotalLagrangian {
             Some(grid) => self.apply_lattice(grid, topo, mat, u, shrinkage, elastic, out),
             None => self.apply_pairs(topo, mat, u, shrinkage, elastic, out),
         }
+        if let Some(support) = self.support.as_ref().filter(|_| elastic) {
+            support.add_forces(u, out);
+        }
+    }
+
+    /// Rests the body on a sliding core's springs (call [`Self::rebuild`] after it, which
+    /// takes them into the diagonal).
+    pub(super) fn set_support(&mut self, support: Support) {
+        self.support = Some(support);
+    }
+
+    /// The sliding core's springs, if any.
+    pub(super) fn support(&self) -> Option<&Support> {
+        self.support.as_ref()
     }
 
     /// [`Self::apply`] from the per-pair arrays.
@@ -832,6 +864,9 @@ impl TotalLagrangian {
                 }
                 d[0] += hg + this.spring[k];
                 d[2] += hg + this.spring[k];
+                if let Some(support) = &this.support {
+                    support.add_to_diagonal(k, &mut d);
+                }
                 (k, d)
             })
             .collect();
