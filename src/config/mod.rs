@@ -386,6 +386,7 @@ impl Preset {
                     correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,
                 },
             },
+            crack_adjacency_m: M_PER_MM * s.cracks.adjacency_mm,
             min_crack_length_m: M_PER_MM * s.cracks.min_length_mm,
             dominant_crack_length_m: M_PER_MM * s.cracks.dominant_length_mm,
             ageing: Ageing { start_age_days: s.drying.start_age_days, cement_s: s.ageing.cement_s },

@@ -506,6 +506,7 @@ pub struct Cracks {
     pub teeth: u64,
     pub failure_band: f64,
     pub max_rounds: u64,
+    pub adjacency_mm: f64,
     pub min_length_mm: f64,
     pub dominant_length_mm: f64,
     /// Coefficient of variation of the tensile strength over the scene, and the correlation
@@ -524,6 +525,10 @@ impl Default for Cracks {
             teeth: 10,
             failure_band: 0.05,
             max_rounds: 2_000,
+            // The direct and diagonal neighbours of the seed's 0.5 mm lattice (1.5 spacings),
+            // so that every scene at 0.5 mm and coarser counts its cracks as before; a finer
+            // lattice no longer splits a crack zone into bands (docs/model.md §7).
+            adjacency_mm: 0.75,
             // Two spacings of the seed's 0.5 mm lattice: a crack of three particles in a row.
             min_length_mm: 1.0,
             dominant_length_mm: 10.0,

@@ -127,6 +127,7 @@ pub fn measure(
     displacement: &[[f64; 2]],
     shrinkage: &[f64],
     across_m: Option<f64>,
+    adjacency_m: f64,
 ) -> CrackShape {
     let n = particles.n_real;
     let pos = |i: u32| [particles.x[i as usize], particles.y[i as usize]];
@@ -226,13 +227,13 @@ pub fn measure(
     if width_length > 0.0 {
         shape.width_mean_m = width_sum / width_length;
     }
-    shape.crossing_cracks = across_m.map(|r_c| crossings(particles, analysis, r_c));
+    shape.crossing_cracks = across_m.map(|r_c| crossings(particles, analysis, r_c, adjacency_m));
     shape
 }
 
 /// The separate runs of counted-crack skeleton through the band |r − r_c| ≤ `CROSSING_BAND_M`:
-/// skeleton particles there, joined when they are lattice neighbours (within 1.5 dx).
-fn crossings(particles: &ParticleSet, analysis: &CrackAnalysis, r_c: f64) -> usize {
+/// skeleton particles there, joined when closer than the crack adjacency `adjacency_m`.
+fn crossings(particles: &ParticleSet, analysis: &CrackAnalysis, r_c: f64, adjacency_m: f64) -> usize {
     let points: Vec<[f64; 2]> = analysis
         .cracks
         .iter()
@@ -241,7 +242,7 @@ fn crossings(particles: &ParticleSet, analysis: &CrackAnalysis, r_c: f64) -> usi
         .filter(|&i| (particles.radius_of(i) - r_c).abs() <= CROSSING_BAND_M)
         .map(|i| [particles.x[i], particles.y[i]])
         .collect();
-    let near = neighbourhoods(&points, 1.5 * particles.dx);
+    let near = neighbourhoods(&points, adjacency_m);
     let mut run_of = vec![usize::MAX; points.len()];
     let mut runs = 0;
     for start in 0..points.len() {
@@ -305,7 +306,7 @@ mod tests {
                 [side * n[0] - shrinkage * p.x[i], side * n[1] - shrinkage * p.y[i]]
             })
             .collect();
-        measure(&p, &phases, &analysis, &displacement, &vec![shrinkage; p.n_real], Some(10e-3))
+        measure(&p, &phases, &analysis, &displacement, &vec![shrinkage; p.n_real], Some(10e-3), 1.5 * p.dx)
     }
 
     #[test]

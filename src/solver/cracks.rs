@@ -330,6 +330,31 @@ mod tests {
         assert!((a.cracks[1].skeleton_m - 2f64.sqrt() * dx).abs() < 1e-12);
     }
 
+    /// Two parallel bands 0.5 mm apart are one crack zone: at dx = 0.25 mm the 0.75 mm
+    /// adjacency joins them as the lattice's diagonal neighbours do at 0.5 mm, where at 0.25 mm
+    /// the lattice's neighbours alone (0.375 mm) would count two cracks; bands 1 mm apart stay
+    /// two cracks at both spacings.
+    #[test]
+    fn the_crack_adjacency_is_a_length_not_a_lattice_relation() {
+        let adjacency_m: f64 = 0.75e-3;
+        for (dx, gap, zones) in [(0.25e-3, 0.5e-3, 1), (0.5e-3, 0.5e-3, 1), (0.25e-3, 1e-3, 2), (0.5e-3, 1e-3, 2)] {
+            let p = ParticleSet::lattice_disk(20e-3, dx, 0.0);
+            let none = MesoStructure { aggregates: vec![], area_fraction: 0.0, attempts: 0 };
+            let phases = assign_phases(&p, &none, dx, InclusionSurface::Staircase).phases;
+            let failed: Vec<bool> = (0..p.n_real)
+                .map(|i| p.x[i].abs() <= 5e-3 + 1e-9 && [0.0, gap].iter().any(|&y| (p.y[i] - y).abs() < 1e-9))
+                .collect();
+            let count = |radius: f64| {
+                let adjacency = NeighbourList::build(&p.x, &p.y, radius * (1.0 + 1e-9));
+                analyse(&p, &adjacency, &phases, &failed, 1e-3, 10e-3).count
+            };
+            assert_eq!(count(adjacency_m.max(1.5 * dx)), zones, "dx {dx}, gap {gap}");
+            if dx < 0.5e-3 && gap < 1e-3 {
+                assert_eq!(count(1.5 * dx), 2, "the lattice's neighbours split the zone at dx {dx}");
+            }
+        }
+    }
+
     /// A crack three particles thick is counted three times by the spanning tree and once by
     /// its skeleton, which ends about half the thickness short of each end (a medial axis);
     /// so is a diagonal band.

@@ -222,6 +222,9 @@ pub struct SimulationConfig {
     pub mechanics: MechanicsOptions,
     pub failure: FailureOptions,
     pub fracture: FractureConfig,
+    /// Damaged particles closer than this belong to one crack (m; docs/model.md §7, 0.75 mm),
+    /// never less than the lattice's direct and diagonal neighbours.
+    pub crack_adjacency_m: f64,
     /// A crack counts from this skeleton length (m; docs/model.md §7, 1 mm).
     pub min_crack_length_m: f64,
     /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
@@ -244,6 +247,12 @@ pub struct CreepConfig {
 }
 
 impl SimulationConfig {
+    /// The distance within which damaged particles belong to one crack: `crack_adjacency_m`,
+    /// or the lattice's diagonal neighbours where the lattice is coarser (m).
+    pub fn crack_adjacency_radius_m(&self) -> f64 {
+        self.crack_adjacency_m.max(LATTICE_ADJACENCY_DX * self.dx_m)
+    }
+
     /// The environment the scene runs in: its own, or held at h_b.
     pub fn resolved_environment(&self) -> Environment {
         self.environment.clone().unwrap_or(Environment::Constant { humidity: self.h_boundary })
@@ -407,9 +416,10 @@ const FLAW_STREAM: u64 = 0xbb67_ae85_84ca_a73b;
 /// their softening laws (a thousandth of the strength, far below any scatter worth drawing).
 const SCATTER_STEP: f64 = 1e-3;
 
-/// Failed particles closer than this many spacings belong to one crack (the lattice's direct
-/// and diagonal neighbours, docs/model.md §7).
-pub const CRACK_ADJACENCY_DX: f64 = 1.5;
+/// Damaged particles closer than this many spacings always belong to one crack (the lattice's
+/// direct and diagonal neighbours, docs/model.md §7): the floor of `crack_adjacency_m` on a
+/// lattice too coarse to resolve it.
+pub const LATTICE_ADJACENCY_DX: f64 = 1.5;
 
 /// The crack analysis of one step.
 struct CachedCracks {
@@ -453,7 +463,7 @@ pub struct Simulation {
     strength_pa: Vec<Option<f64>>,
     /// The fracture law's state, with `cracking`.
     fracture: Option<FractureState>,
-    /// Neighbours within `CRACK_ADJACENCY_DX`·dx, for the crack analysis.
+    /// Neighbours within [`SimulationConfig::crack_adjacency_radius_m`], for the crack analysis.
     adjacency: Option<NeighbourList>,
     /// The crack analysis of the current step, computed on demand.
     crack_cache: Option<CachedCracks>,
@@ -623,7 +633,7 @@ impl Simulation {
             NeighbourList::build(
                 &particles.x[..particles.n_real],
                 &particles.y[..particles.n_real],
-                CRACK_ADJACENCY_DX * config.dx_m * (1.0 + 1e-9),
+                config.crack_adjacency_radius_m() * (1.0 + 1e-9),
             )
         });
 
@@ -820,6 +830,7 @@ impl Simulation {
             m.displacement(),
             m.shrinkage_strain(),
             across,
+            self.config.crack_adjacency_radius_m(),
         ))
     }
 
