@@ -188,6 +188,9 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
     let err = load_with(&["mechanics.solver=\"dynamic_relaxation\""]).unwrap_err();
     assert!(err.to_string().contains("cracks.model") && err.to_string().contains("\"strength\""), "{err}");
     assert!(load_with(&["mechanics.solver=\"dynamic_relaxation\"", "cracks.model=\"strength\""]).is_ok());
+    let err = load_with(&["cracks.softening=\"bilinear\""]).unwrap_err();
+    assert!(err.to_string().contains("\"linear\", \"exponential\""), "{err}");
+    assert!(load_with(&["cracks.softening=\"exponential\""]).is_ok());
     // The ring's sliding core is a term of the CG's operator; its name is one of two.
     let ring = |sets: &[&str]| load_preset_with("ring", sets);
     let err = ring(&[

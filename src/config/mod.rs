@@ -381,6 +381,7 @@ impl Preset {
             fracture: FractureConfig {
                 model: s.cracks.model,
                 teeth: s.cracks.teeth as usize,
+                softening: s.cracks.softening,
                 scatter: StrengthScatter {
                     cov: s.cracks.strength_cov,
                     correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,

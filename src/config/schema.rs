@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
-use crate::solver::fracture::CrackModel;
+use crate::solver::fracture::{CrackModel, Softening};
 use crate::solver::kernel::KernelKind;
 use crate::solver::mechanics::{CoarseSpace, InterfaceStrain, MechanicsSolverKind, Plane, StepStart};
 use crate::solver::meso::InclusionSurface;
@@ -504,6 +504,7 @@ impl Default for MechanicsKeys {
 pub struct Cracks {
     pub model: CrackModel,
     pub teeth: u64,
+    pub softening: Softening,
     pub failure_band: f64,
     pub max_rounds: u64,
     pub adjacency_mm: f64,
@@ -523,6 +524,7 @@ impl Default for Cracks {
         Cracks {
             model: CrackModel::CrackBand,
             teeth: 10,
+            softening: Softening::Linear,
             failure_band: 0.05,
             max_rounds: 2_000,
             // The direct and diagonal neighbours of the seed's 0.5 mm lattice (1.5 spacings),

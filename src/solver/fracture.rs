@@ -9,8 +9,8 @@
 //! - [`CrackModel::Strength`], the seed's model: one tooth, so a particle that reaches σt
 //!   carries nothing after. It dissipates σt²/(2E) per unit volume, which tends to zero with
 //!   the particle size.
-//! - [`CrackModel::CrackBand`] (Bažant & Oh 1983): the teeth follow a linear softening law
-//!   whose area, in the band of one particle (width h = dx), is G_f / h, so a particle cracked
+//! - [`CrackModel::CrackBand`] (Bažant & Oh 1983): the teeth follow a softening envelope
+//!   ([`Softening`]: linear by default, or exponential) whose area, in the band of one particle (width h = dx), is G_f / h, so a particle cracked
 //!   through dissipates G_f·dx per unit thickness whatever dx is: a crack of length L costs
 //!   G_f·L.
 
@@ -26,8 +26,58 @@ const TOOTH_SPACING_POWER: i32 = 3;
 pub enum CrackModel {
     /// The seed's: a particle fails at its strength and carries nothing after.
     Strength,
-    /// Crack band with linear softening and a fracture energy per phase.
+    /// Crack band with a softening envelope ([`Softening`]) and a fracture energy per phase.
     CrackBand,
+}
+
+/// The crack band's softening envelope σ = f_t g(x) over the share x ∈ [0, 1] of its branch
+/// from ε_0 to ε_u (docs/model.md §7.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Softening {
+    /// g = 1 − x.
+    #[default]
+    Linear,
+    /// g = (e^(−c x) − e^(−c)) / (1 − e^(−c)) with c = [`EXPONENTIAL_DECAY`]: the exponential
+    /// law's steep start (Hordijk's and fib MC2010's laws drop to a quarter of f_t within a
+    /// fifth of their opening), ended at the branch's end so that the last tooth carries
+    /// nothing.
+    Exponential,
+}
+
+/// The exponential envelope's decay over its branch: at x = 0.2 it carries 37 % of f_t.
+pub const EXPONENTIAL_DECAY: f64 = 5.0;
+
+impl Softening {
+    /// g(x), the strength left at the share x of the branch.
+    pub fn strength_share(self, x: f64) -> f64 {
+        match self {
+            Softening::Linear => 1.0 - x,
+            Softening::Exponential => {
+                let end = (-EXPONENTIAL_DECAY).exp();
+                ((-EXPONENTIAL_DECAY * x).exp() - end) / (1.0 - end)
+            }
+        }
+    }
+
+    /// −g′(0), the envelope's initial slope over the linear one's.
+    fn initial_slope(self) -> f64 {
+        match self {
+            Softening::Linear => 1.0,
+            Softening::Exponential => EXPONENTIAL_DECAY / (1.0 - (-EXPONENTIAL_DECAY).exp()),
+        }
+    }
+
+    /// ∫₀¹ g(x) dx, the envelope's area over f_t (ε_u − ε_0).
+    fn area(self) -> f64 {
+        match self {
+            Softening::Linear => 0.5,
+            Softening::Exponential => {
+                let end = (-EXPONENTIAL_DECAY).exp();
+                ((1.0 - end) / EXPONENTIAL_DECAY - end) / (1.0 - end)
+            }
+        }
+    }
 }
 
 /// The saw-tooth of one phase at one particle size.
@@ -74,14 +124,31 @@ impl SawTooth {
         band_m: f64,
         teeth: usize,
     ) -> Result<Self, SawToothError> {
+        Self::softening(Softening::Linear, youngs_pa, strength_pa, gf_n_per_m, band_m, teeth)
+    }
+
+    /// As [`Self::linear_softening`] on the envelope `law` (docs/model.md §7.1). The band must
+    /// not snap back: with the opening w = h (ε − σ/E), the band's strain grows as its stress
+    /// falls while h < E / max|dσ/dw|, and the steepest |dσ/dw| is f_t |g′(0)| / w_u with
+    /// w_u = G_f / (f_t ∫g), so h < E G_f / (f_t² ∫g |g′(0)|): the linear law's 2 E G_f / f_t²
+    /// (∫g = ½, |g′(0)| = 1) over 2 ∫g |g′(0)| (1.95 for the exponential envelope).
+    pub fn softening(
+        law: Softening,
+        youngs_pa: f64,
+        strength_pa: f64,
+        gf_n_per_m: f64,
+        band_m: f64,
+        teeth: usize,
+    ) -> Result<Self, SawToothError> {
         // One tooth drops straight to zero at f_t and dissipates ½ f_t ε_0 whatever ε_u is.
         assert!(teeth >= 2, "a softening saw-tooth needs at least two teeth");
-        let limit = 2.0 * youngs_pa * gf_n_per_m / (strength_pa * strength_pa);
+        let envelope = 1.0 / (2.0 * law.area() * law.initial_slope());
+        let limit = envelope * 2.0 * youngs_pa * gf_n_per_m / (strength_pa * strength_pa);
         if band_m >= limit {
             return Err(SawToothError::SnapBack {
                 band_mm: band_m * 1e3,
                 limit_mm: limit * 1e3,
-                min_gf_n_per_m: strength_pa * strength_pa * band_m / (2.0 * youngs_pa),
+                min_gf_n_per_m: strength_pa * strength_pa * band_m / (2.0 * youngs_pa * envelope),
             });
         }
         let target = gf_n_per_m / band_m;
@@ -94,7 +161,7 @@ impl SawTooth {
                 // The share of the softening branch at tooth k: (k/N)³.
                 let x = (k as f64 / n).powi(TOOTH_SPACING_POWER);
                 let eps = eps0 + x * (eps_u - eps0);
-                let f = if k == 0 { strength_pa } else { strength_pa * (1.0 - x) };
+                let f = if k == 0 { strength_pa } else { strength_pa * law.strength_share(x) };
                 // (Tooth 0 is the undamaged material, exactly.)
                 stiffness.push(if k == 0 { 1.0 } else { f / (youngs_pa * eps) });
                 strength.push(f);
@@ -184,6 +251,42 @@ mod tests {
         let (coarse, fine) = (off(10), off(1000));
         println!("ε_u off 2 G_f/(f_t h): {coarse:.2e} (10 teeth), {fine:.2e} (1000)");
         assert!(fine < 0.2 * coarse && fine < 0.02, "{coarse:.2e} → {fine:.2e}");
+    }
+
+    /// The exponential envelope starts at f_t, ends at zero, has the area and initial slope
+    /// its energy and snap-back bound use (against a midpoint sum and a difference quotient),
+    /// and its teeth dissipate G_f whatever the band, their peaks on the envelope; it drops the
+    /// strength faster at first than the linear envelope of the same G_f does.
+    #[test]
+    fn the_exponential_envelope_holds_the_fracture_energy_and_starts_steeper() {
+        let law = Softening::Exponential;
+        assert!((law.strength_share(0.0) - 1.0).abs() < 1e-15 && law.strength_share(1.0).abs() < 1e-15);
+        let samples = 100_000;
+        let area: f64 =
+            (0..samples).map(|k| law.strength_share((k as f64 + 0.5) / samples as f64)).sum::<f64>() / samples as f64;
+        assert!((area / law.area() - 1.0).abs() < 1e-8, "area {area} against {}", law.area());
+        let slope = (1.0 - law.strength_share(1e-7)) / 1e-7;
+        assert!((slope / law.initial_slope() - 1.0).abs() < 1e-5, "slope {slope} against {}", law.initial_slope());
+        for band in [1e-3, 0.5e-3, 0.25e-3] {
+            let saw = SawTooth::softening(law, E, FT, GF, band, 10).unwrap();
+            assert!((saw.energy_density(E) * band / GF - 1.0).abs() < 1e-9, "band {band}");
+            assert!(saw.stiffness.windows(2).all(|w| w[1] < w[0]) && saw.strength_pa.windows(2).all(|w| w[1] < w[0]));
+            let eps0 = FT / E;
+            for k in 1..saw.teeth() {
+                let eps = saw.strength_pa[k] / (saw.stiffness[k] * E);
+                let x = (eps - eps0) / (saw.final_strain - eps0);
+                assert!((saw.strength_pa[k] / (FT * law.strength_share(x)) - 1.0).abs() < 1e-9);
+            }
+            // Tooth 1 of both envelopes sits at the same share of the branch, (1/10)³.
+            let linear = SawTooth::linear_softening(E, FT, GF, band, 10).unwrap();
+            let opening = |s: &SawTooth| (s.strength_pa[1] / (s.stiffness[1] * E) - eps0) * band;
+            let drop = |s: &SawTooth| (FT - s.strength_pa[1]) / opening(s);
+            assert!(drop(&saw) > 1.5 * drop(&linear), "band {band}: {:e} against {:e} Pa/m", drop(&saw), drop(&linear));
+        }
+        // The snap-back bound: 2 E G_f / f_t² over 2 ∫g |g′(0)|.
+        let limit_m = 2.0 * E * GF / (FT * FT) / (2.0 * law.area() * law.initial_slope());
+        assert!(SawTooth::softening(law, E, FT, GF, 0.99 * limit_m, 10).is_ok());
+        assert!(SawTooth::softening(law, E, FT, GF, 1.01 * limit_m, 10).is_err());
     }
 
     #[test]

@@ -40,7 +40,7 @@ use diffusion::{Diffusion, DiffusionError, DiffusionOptions, DiffusionStepReport
 use environment::{Environment, Side};
 use failure::FailureOptions;
 use flaws::StrengthScatter;
-use fracture::{CrackModel, SawTooth, SawToothError};
+use fracture::{CrackModel, SawTooth, SawToothError, Softening};
 use geometry::{LatticeFrame, ParticleSet};
 use kernel::{Kernel, KernelKind};
 use materials::{Materials, PhaseMaterial};
@@ -272,6 +272,8 @@ pub struct FractureConfig {
     pub model: CrackModel,
     /// Teeth of the crack band's saw-tooth.
     pub teeth: usize,
+    /// The crack band's softening envelope.
+    pub softening: Softening,
     /// The scatter of the strength over the scene (docs/model.md §7.7).
     pub scatter: StrengthScatter,
 }
@@ -1292,7 +1294,8 @@ fn fracture_state(
                 let ft = ft * factor;
                 laws.push(match config.fracture.model {
                     CrackModel::Strength => SawTooth::strength(ft),
-                    CrackModel::CrackBand => SawTooth::linear_softening(
+                    CrackModel::CrackBand => SawTooth::softening(
+                        config.fracture.softening,
                         m.youngs_modulus_pa,
                         ft,
                         m.fracture_energy_n_per_m,
