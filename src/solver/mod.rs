@@ -131,7 +131,7 @@ pub enum CoreContact {
     #[default]
     Bonded,
     /// Sliding: the core leaves the body and holds the mortar's inner face by radial springs of
-    /// its own stiffness, without shear (its particles are on the lattice's staircase).
+    /// its own stiffness, without shear; a cell its circle cuts is the mortar of its share.
     Sliding,
 }
 
@@ -574,17 +574,17 @@ impl Simulation {
             }
             _ => None,
         };
-        let mechanical_materials = match &sliding_core {
-            Some(_) => (0..materials.len())
+        let void_blend: Option<Vec<PhaseMaterial>> = sliding_core.as_ref().map(|_| {
+            (0..materials.len())
                 .map(|i| match phases[i] {
                     Phase::Aggregate => config.materials.mortar.with_share(1.0 - share[i]),
                     _ => materials[i],
                 })
-                .collect(),
-            None => materials.clone(),
-        };
+                .collect()
+        });
+        let mechanical_materials = void_blend.as_deref().unwrap_or(&materials);
         let mut mechanics = config.effects.contains(Effect::Shrinkage).then(|| {
-            Mechanics::new(&particles, &neighbours, &kernel, &mechanical_materials, config.alpha, config.mechanics)
+            Mechanics::new(&particles, &neighbours, &kernel, mechanical_materials, config.alpha, config.mechanics)
         });
         if let (Some((held, support)), Some(m)) = (&sliding_core, mechanics.as_mut()) {
             m.rest_on_core(held, *support);
@@ -596,7 +596,6 @@ impl Simulation {
         if let (Some(grips), Some(m)) = (&grips, mechanics.as_mut()) {
             m.set_fixed(held_components(&particles, grips));
         }
-
         let fracture = if config.effects.contains(Effect::Cracking) {
             let state = fracture_state(&config, &particles, &phases, &materials, grips.as_deref())?;
             if config.fracture.model == CrackModel::CrackBand {

@@ -321,17 +321,20 @@ impl Model {
             return;
         }
         let pos = &self.topo.pos;
-        let m = active.len() as f64;
-        let (mut cx, mut cy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
-        for &i in &active {
-            cx += pos[i][0];
-            cy += pos[i][1];
-            tx += u[i][0];
-            ty += u[i][1];
-        }
+        // The centre of the rotation and the translation to remove.
         let (cx, cy, tx, ty) = match self.rigid {
             RigidModes::RotationAbout([x, y]) => (x, y, 0.0, 0.0),
-            _ => (cx / m, cy / m, tx / m, ty / m),
+            _ => {
+                let m = active.len() as f64;
+                let (mut cx, mut cy, mut tx, mut ty) = (0.0, 0.0, 0.0, 0.0);
+                for &i in &active {
+                    cx += pos[i][0];
+                    cy += pos[i][1];
+                    tx += u[i][0];
+                    ty += u[i][1];
+                }
+                (cx / m, cy / m, tx / m, ty / m)
+            }
         };
         // Least-squares rotation ω about the centre: Σ r × (u − t) / Σ |r|².
         let (mut num, mut den) = (0.0, 0.0);
@@ -634,7 +637,8 @@ impl Mechanics {
     }
 
     /// The particles of the body's face against a sliding core, if it rests on one.
-    pub fn core_face(&self) -> Option<&[u32]> {
+    #[cfg(test)]
+    fn core_face(&self) -> Option<&[u32]> {
         self.model.tl.support().map(|s| s.face())
     }
 

@@ -71,13 +71,16 @@ impl Support {
                 let phi = -std::f64::consts::PI + TAU * (k as f64 + 0.5) / samples as f64;
                 let point = [cx + a * phi.cos(), cy + a * phi.sin()];
                 let distance = |i: usize| (pos[i][0] - point[0]).hypot(pos[i][1] - point[1]);
-                // The candidates within the angular window, the list taken as a circle.
+                // The candidates within the angular window, the list taken as a circle (a window
+                // past ±π goes on at the other end).
                 let lo = near.partition_point(|c| c.0 < phi - window);
                 let hi = near.partition_point(|c| c.0 <= phi + window);
-                let wrapped = near.iter().filter(|c| c.0 < phi + window - TAU || c.0 > phi - window + TAU);
+                let after_pi = near.partition_point(|c| c.0 < phi + window - TAU);
+                let before_pi = near.partition_point(|c| c.0 <= phi - window + TAU);
                 let nearest = near[lo..hi]
                     .iter()
-                    .chain(wrapped)
+                    .chain(&near[..after_pi])
+                    .chain(&near[before_pi.max(hi)..])
                     .map(|c| c.1)
                     .min_by(|&i, &j| distance(i).total_cmp(&distance(j)));
                 if let Some(i) = nearest {
@@ -99,6 +102,7 @@ impl Support {
     }
 
     /// The face particles.
+    #[cfg(test)]
     pub(super) fn face(&self) -> &[u32] {
         &self.face
     }

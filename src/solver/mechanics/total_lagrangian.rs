@@ -557,6 +557,7 @@ impl TotalLagrangian {
     }
 
     /// The sliding core's springs, if any.
+    #[cfg(test)]
     pub(super) fn support(&self) -> Option<&Support> {
         self.support.as_ref()
     }
