@@ -375,19 +375,22 @@ fn a_scattered_strength_chooses_where_the_ring_first_cracks_at_every_dx() {
 /// preset's scattered strength, −7 % without). The number of through-cracks does not converge
 /// yet (measured 9 and 18, seeds 1–3 9–11 and 15–18; without the scatter 8 and 16, the
 /// lattice's eight-fold symmetry; the issue asks for the same at both), nor does the number of
-/// cracks at the drying surface (19 and 51): the damage does not localise (§7.5).
+/// cracks at the drying surface (19 and 51): the damage does not localise (§7.5). Counted
+/// among the cracks open by 1 µm or more (`cracks.min_opening_um`, §7.8, which leaves the
+/// energy alone) the through-cracks are within one of each other (measured 5 and 6; seeds 2
+/// and 3: 6 and 6, 6 and 5).
 #[test]
 fn the_ring_dissipates_the_same_energy_at_1_and_0_5_mm() {
     let run = |dx_mm: f64| {
         let set = format!("geometry.dx_mm={dx_mm}");
-        let mut sim = Simulation::new(common::config("ring", &[&set])).unwrap();
+        let mut sim = Simulation::new(common::config("ring", &[&set, "cracks.min_opening_um=1"])).unwrap();
         while sim.step().unwrap().is_some() {}
         assert!(sim.warnings().is_empty(), "{:?}", sim.warnings());
         let shape = sim.crack_shape().unwrap();
         let energy = sim.dissipated_energy_j_per_m().expect("the crack band counts its energy");
         let through = shape.crossing_cracks.expect("a ring counts its through-cracks");
         println!(
-            "ring at dx {dx_mm} mm: dissipated {energy:.4} J/m, {through} through-cracks, {} at the surface",
+            "ring at dx {dx_mm} mm: dissipated {energy:.4} J/m, {through} through-cracks open by 1 µm, {} at the surface",
             shape.surface_cracks
         );
         (energy, through)
@@ -395,4 +398,44 @@ fn the_ring_dissipates_the_same_energy_at_1_and_0_5_mm() {
     let ((coarse, coarse_through), (fine, fine_through)) = (run(1.0), run(0.5));
     assert!(coarse_through > 0 && fine_through > 0, "through-cracks: {coarse_through} and {fine_through}");
     assert!((fine / coarse - 1.0).abs() < 0.10, "dissipated {coarse:.4} and {fine:.4} J/m at dx = 1 and 0.5 mm");
+    assert!(
+        coarse_through.abs_diff(fine_through) <= 1,
+        "open through-cracks {coarse_through} and {fine_through} at dx = 1 and 0.5 mm"
+    );
+}
+
+/// docs/model.md §7.8: the opening the crack band reads from a particle's secant,
+/// h σ1/(s E) (1 − s), is the displacement jump across the crack (the independent reading of
+/// `crack_measures`) while the strip's crack opens; and with `cracks.min_opening_um` a crack is
+/// made of exactly the damaged particles open by at least that much.
+#[test]
+fn the_band_opens_by_the_displacement_jump_across_it() {
+    const MIN_OPENING_UM: f64 = 2.0;
+    for dx_mm in [1.0, 0.5] {
+        let dx = format!("geometry.dx_mm={dx_mm}");
+        let threshold = format!("cracks.min_opening_um={MIN_OPENING_UM}");
+        let mut every = Simulation::new(common::config("strip", &[dx.as_str()])).unwrap();
+        let mut open = Simulation::new(common::config("strip", &[dx.as_str(), threshold.as_str()])).unwrap();
+        let (mut compared, mut worst) = (0, 0.0f64);
+        while every.step().unwrap().is_some() {
+            open.step().unwrap().expect("the same scene ends at the same step");
+            let openings = every.crack_openings_m().expect("the strip has the crack band");
+            let widest = openings.iter().copied().filter(|w| w.is_finite()).fold(0.0, f64::max);
+            let through = openings.iter().any(|w| w.is_infinite());
+            let jump = every.crack_shape().expect("the strip cracks").width_max_m;
+            if !through && widest > 1e-6 {
+                worst = worst.max((widest / jump - 1.0).abs());
+                compared += 1;
+            }
+            let expected = openings.iter().filter(|&&w| w >= MIN_OPENING_UM * 1e-6).count();
+            assert_eq!(open.cracks().unwrap().failed, expected, "dx {dx_mm}: the open set is the thresholded one");
+            assert!(every.cracks().unwrap().failed >= expected);
+        }
+        println!(
+            "dx {dx_mm} mm: the band's opening within {:.2} % of the displacement jump over {compared} steps",
+            100.0 * worst
+        );
+        assert!(compared >= 10, "dx {dx_mm}: only {compared} steps with an open band");
+        assert!(worst < 0.1, "dx {dx_mm}: the band's opening {:.1} % off the jump across it", 100.0 * worst);
+    }
 }

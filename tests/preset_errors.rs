@@ -191,6 +191,14 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
     let err = load_with(&["cracks.softening=\"bilinear\""]).unwrap_err();
     assert!(err.to_string().contains("\"linear\", \"exponential\""), "{err}");
     assert!(load_with(&["cracks.softening=\"exponential\""]).is_ok());
+    let err = load_with(&["cracks.min_opening_um=-1"]).unwrap_err();
+    assert!(err.to_string().contains("cracks.min_opening_um") && err.to_string().contains("0 ≤ value"), "{err}");
+    let err = load_with(&["cracks.model=\"strength\"", "cracks.min_opening_um=1"]).unwrap_err();
+    assert!(
+        err.to_string().contains("cracks.min_opening_um") && err.to_string().contains("allowed with it: 0"),
+        "{err}"
+    );
+    assert!(load_with(&["cracks.min_opening_um=0.5"]).is_ok());
     // The ring's sliding core is a term of the CG's operator; its name is one of two.
     let ring = |sets: &[&str]| load_preset_with("ring", sets);
     let err = ring(&[

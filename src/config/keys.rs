@@ -173,6 +173,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.adjacency_mm", real(0.0, 100.0, true, false), "damaged particles closer than this belong to one crack (mm; never less than the lattice's diagonal neighbours, 1.5 dx)"),
+    key("cracks.min_opening_um", real(0.0, 1000.0, false, false), "under the crack band a damaged particle belongs to a crack from this opening (µm; 0: every damaged particle)"),
     key("cracks.min_length_mm", real(0.0, 1000.0, false, false), "a crack counts from this length of its skeleton (mm)"),
     key("cracks.dominant_length_mm", real(0.0, 1000.0, true, false), "a crack at least this long is dominant (mm)"),
     key("cracks.strength_cov", real(0.0, 0.3, false, false), "coefficient of variation of the tensile strength, a random field over the scene (docs/model.md §7.7)"),

@@ -24,7 +24,7 @@ use crate::solver::flaws::StrengthScatter;
 use crate::solver::materials::{Materials, PhaseMaterial};
 use crate::solver::mechanics::MechanicsOptions;
 use crate::solver::meso::{MesoConfig, MesoError};
-use crate::solver::units::{M_PER_MM, PA_PER_GPA, PA_PER_MPA, SECONDS_PER_DAY};
+use crate::solver::units::{M_PER_MM, M_PER_UM, PA_PER_GPA, PA_PER_MPA, SECONDS_PER_DAY};
 use crate::solver::{
     CreepConfig, Effects, FractureConfig, SetupError, Shape, SimulationConfig, StripConfig, TimeStepping,
 };
@@ -389,6 +389,7 @@ impl Preset {
             },
             crack_adjacency_m: M_PER_MM * s.cracks.adjacency_mm,
             min_crack_length_m: M_PER_MM * s.cracks.min_length_mm,
+            min_crack_opening_m: M_PER_UM * s.cracks.min_opening_um,
             dominant_crack_length_m: M_PER_MM * s.cracks.dominant_length_mm,
             ageing: Ageing { start_age_days: s.drying.start_age_days, cement_s: s.ageing.cement_s },
             creep: CreepConfig {

@@ -509,6 +509,9 @@ pub struct Cracks {
     pub max_rounds: u64,
     pub adjacency_mm: f64,
     pub min_length_mm: f64,
+    /// Under the crack band a damaged particle is part of a crack from this opening (µm;
+    /// docs/model.md §7.8): 0, every damaged particle.
+    pub min_opening_um: f64,
     pub dominant_length_mm: f64,
     /// Coefficient of variation of the tensile strength over the scene, and the correlation
     /// length of its random field (docs/model.md §7.7).
@@ -533,6 +536,8 @@ impl Default for Cracks {
             adjacency_mm: 0.75,
             // Two spacings of the seed's 0.5 mm lattice: a crack of three particles in a row.
             min_length_mm: 1.0,
+            // Every damaged particle, however little it has opened (issue 13's damaged set).
+            min_opening_um: 0.0,
             dominant_length_mm: 10.0,
             // Every particle at its phase's strength, as in the seed; the ring's preset draws
             // a scatter so that its flaws, not the lattice, choose where it cracks.

@@ -212,6 +212,15 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             "= \"crack_band\" (the default) needs mechanics.solver = \"total_lagrangian_cg\" (its damaged pairs are defined for that operator); with mechanics.solver = \"dynamic_relaxation\" set cracks.model = \"strength\" (allowed there: \"strength\")".into(),
         );
     }
+    if scene.cracks.model == CrackModel::Strength && scene.cracks.min_opening_um > 0.0 {
+        return invalid(
+            "cracks.min_opening_um",
+            format!(
+                "= {} reads the crack band's openings; the seed's law (cracks.model = \"strength\") has none (allowed with it: 0)",
+                number(scene.cracks.min_opening_um)
+            ),
+        );
+    }
     let history = has(Effect::Creep) || has(Effect::Ageing);
     if history && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
         return invalid(

@@ -227,6 +227,9 @@ pub struct SimulationConfig {
     pub crack_adjacency_m: f64,
     /// A crack counts from this skeleton length (m; docs/model.md §7, 1 mm).
     pub min_crack_length_m: f64,
+    /// Under the crack band a damaged particle belongs to a crack from this opening on (m;
+    /// docs/model.md §7.8; 0: every damaged particle, the default).
+    pub min_crack_opening_m: f64,
     /// Cracks at least this long are dominant (m; docs/model.md §7, assumed 10 mm).
     pub dominant_crack_length_m: f64,
     /// The concrete's age and how it ages (the start age serves creep too; docs/model.md §5.2).
@@ -442,6 +445,11 @@ struct FractureState {
     /// Particles whose first crack σ_zz drove (generalised plane strain, docs/model.md §6.1).
     axial_first: usize,
 }
+
+/// The SPH gradient spreads a one-particle band's opening over about this many spacings: on
+/// the gripped strip the displacement jump across its crack is 1.93–1.99 times the band's
+/// inelastic strain times dx, at dx = 1 and 0.5 mm alike (docs/model.md §7.4, §7.9).
+const BAND_OPENING_SPREAD: f64 = 2.0;
 
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
 pub struct Simulation {
@@ -778,6 +786,37 @@ impl Simulation {
         self.fracture.as_ref().map(|f| f.dissipated_j_per_m)
     }
 
+    /// Under the crack band, each real particle's crack opening (m; docs/model.md §7.8): the
+    /// inelastic share of its equivalent strain, σ1/(s E) (1 − s) at the present stress, over
+    /// the width the SPH gradient spreads a one-particle band across ([`BAND_OPENING_SPREAD`]
+    /// spacings); infinite once cracked through, 0 where undamaged or closed. `None` without
+    /// the crack band.
+    pub fn crack_openings_m(&self) -> Option<Vec<f64>> {
+        let (Some(m), Some(_)) = (self.mechanics.as_ref(), self.fracture.as_ref()) else { return None };
+        if self.config.fracture.model != CrackModel::CrackBand {
+            return None;
+        }
+        let band = BAND_OPENING_SPREAD * self.config.dx_m;
+        let principal = m.max_principal_stress();
+        let factor = m.modulus_factor();
+        let openings = m
+            .stiffness()
+            .iter()
+            .zip(&principal)
+            .zip(&self.materials)
+            .map(|((&s, &sigma1), material)| {
+                if s >= 1.0 {
+                    0.0
+                } else if s == 0.0 {
+                    f64::INFINITY
+                } else {
+                    band * (sigma1 / (s * factor * material.youngs_modulus_pa)).max(0.0) * (1.0 - s)
+                }
+            })
+            .collect();
+        Some(openings)
+    }
+
     /// The cracks of the current state (docs/model.md §7), when the scene has `cracking`;
     /// computed once per step.
     pub fn cracks(&mut self) -> Option<&CrackAnalysis> {
@@ -788,6 +827,14 @@ impl Simulation {
             // ones, past their peak (a band that softens is a crack that has opened a little).
             let failed: Vec<bool> = match self.config.fracture.model {
                 CrackModel::Strength => m.intact().iter().map(|&ok| !ok).collect(),
+                CrackModel::CrackBand if self.config.min_crack_opening_m > 0.0 => {
+                    let min = self.config.min_crack_opening_m;
+                    self.crack_openings_m()
+                        .expect("the crack band has openings")
+                        .iter()
+                        .map(|&w| w >= min)
+                        .collect()
+                }
                 CrackModel::CrackBand => m.stiffness().iter().map(|&s| s < 1.0).collect(),
             };
             let analysis = cracks::analyse(

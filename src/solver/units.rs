@@ -13,3 +13,5 @@ pub const PA_PER_MPA: f64 = 1e6;
 pub const MPA_PER_PA: f64 = 1e-6;
 /// Pascals per gigapascal (moduli).
 pub const PA_PER_GPA: f64 = 1e9;
+/// Metres per micrometre (crack openings).
+pub const M_PER_UM: f64 = 1e-6;
