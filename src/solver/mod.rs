@@ -829,11 +829,7 @@ impl Simulation {
                 CrackModel::Strength => m.intact().iter().map(|&ok| !ok).collect(),
                 CrackModel::CrackBand if self.config.min_crack_opening_m > 0.0 => {
                     let min = self.config.min_crack_opening_m;
-                    self.crack_openings_m()
-                        .expect("the crack band has openings")
-                        .iter()
-                        .map(|&w| w >= min)
-                        .collect()
+                    self.crack_openings_m().expect("the crack band has openings").iter().map(|&w| w >= min).collect()
                 }
                 CrackModel::CrackBand => m.stiffness().iter().map(|&s| s < 1.0).collect(),
             };
