@@ -448,7 +448,7 @@ struct FractureState {
 
 /// The SPH gradient spreads a one-particle band's opening over about this many spacings: on
 /// the gripped strip the displacement jump across its crack is 1.93–1.99 times the band's
-/// inelastic strain times dx, at dx = 1 and 0.5 mm alike (docs/model.md §7.4, §7.9).
+/// inelastic strain times dx, at dx = 1 and 0.5 mm alike (docs/model.md §7.4, §7.8).
 const BAND_OPENING_SPREAD: f64 = 2.0;
 
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
