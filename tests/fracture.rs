@@ -405,7 +405,7 @@ fn the_ring_dissipates_the_same_energy_at_1_and_0_5_mm() {
 }
 
 /// docs/model.md §7.8: the opening the crack band reads from a particle's secant,
-/// h σ1/(s E) (1 − s), is the displacement jump across the crack (the independent reading of
+/// 2 dx σ1/(s E) (1 − s), is the displacement jump across the crack (the independent reading of
 /// `crack_measures`) while the strip's crack opens; and with `cracks.min_opening_um` a crack is
 /// made of exactly the damaged particles open by at least that much.
 #[test]

@@ -10,9 +10,9 @@
 //!   carries nothing after. It dissipates σt²/(2E) per unit volume, which tends to zero with
 //!   the particle size.
 //! - [`CrackModel::CrackBand`] (Bažant & Oh 1983): the teeth follow a softening envelope
-//!   ([`Softening`]: linear by default, or exponential) whose area, in the band of one particle (width h = dx), is G_f / h, so a particle cracked
-//!   through dissipates G_f·dx per unit thickness whatever dx is: a crack of length L costs
-//!   G_f·L.
+//!   ([`Softening`]: linear by default, or exponential) whose area, in the band of one
+//!   particle (width h = dx), is G_f / h, so a particle cracked through dissipates G_f·dx per
+//!   unit thickness whatever dx is: a crack of length L costs G_f·L.
 
 use serde::{Deserialize, Serialize};
 
