@@ -11,11 +11,14 @@ use workbench::solver::Simulation;
 const SETS: [&str; 3] = ["geometry.dx_mm=2", "drying.t_end_days=5", "drying.alpha=6e-4"];
 const EVERY: usize = 5;
 /// The fields a cracking scene exports, beside the positions (README "Exports and pictures").
-const FIELDS: [&str; 8] = [
+const FIELDS: [&str; 11] = [
     "phase",
     "humidity",
     "damage",
     "tensile_strength_mpa",
+    "crack_opening_um",
+    "displacement_x_um",
+    "displacement_y_um",
     "stress_xx_mpa",
     "stress_yy_mpa",
     "stress_xy_mpa",
@@ -60,6 +63,24 @@ impl Csv {
         self.rows.iter().map(|r| r[k]).collect()
     }
 }
+
+/// Python that reads one `.vtp` with VTK's own reader: `read_vtp(path)` gives the points (mm,
+/// x and y) and a function from a point field's name to its values.
+const VTP_READER: &str = r#"
+import json, os, glob
+import numpy as np
+import vtk
+from vtk.util.numpy_support import vtk_to_numpy
+def read_vtp(path):
+    r = vtk.vtkXMLPolyDataReader()
+    r.SetFileName(path)
+    r.Update()
+    assert r.GetErrorCode() == 0
+    poly = r.GetOutput()
+    pd = poly.GetPointData()
+    points = vtk_to_numpy(poly.GetPoints().GetData())[:, :2].astype(float)
+    return points, lambda name: vtk_to_numpy(pd.GetArray(name)).astype(float)
+"#;
 
 fn worst_difference(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -112,6 +133,14 @@ fn csv_and_vtk_exports_hold_the_solver_fields() {
     let principal: Vec<f64> = sim.mechanics().unwrap().max_principal_stress().iter().map(|v| v * 1e-6).collect();
     let scale = principal.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(worst_difference(&csv.column("max_principal_mpa"), &principal) <= 1e-9 * scale.max(1.0));
+    let u = sim.mechanics().unwrap().displacement();
+    for (k, name) in ["displacement_x_um", "displacement_y_um"].into_iter().enumerate() {
+        let want: Vec<f64> = u.iter().map(|v| v[k] * 1e6).collect();
+        assert!(worst_difference(&csv.column(name), &want) <= 1e-9, "CSV {name} is not the solver's");
+    }
+    let opening: Vec<f64> = sim.crack_openings_m().unwrap().iter().map(|w| w * 1e6).collect();
+    let csv_opening = csv.column("crack_opening_um");
+    assert!(csv_opening.iter().zip(&opening).all(|(a, b)| a == b || (a - b).abs() <= 1e-9), "CSV opening");
 
     // The VTK files, read by VTK itself: one per recorded step in the .pvd, in time order,
     // each with the CSV's points and fields (stored as float32).
@@ -132,8 +161,9 @@ pd = poly.GetPointData()
 out["n_points"] = poly.GetNumberOfPoints()
 out["n_verts"] = poly.GetNumberOfVerts()
 out["points"] = vtk_to_numpy(poly.GetPoints().GetData())[:, :2].tolist()
-# NaN (the strength where a particle never fails) as null, which JSON has.
-out["arrays"] = {{pd.GetArrayName(k): [None if v != v else v for v in vtk_to_numpy(pd.GetArray(k)).tolist()]
+# NaN (the strength where a particle never fails) and infinity (an opening cracked through) as
+# null, which JSON has.
+out["arrays"] = {{pd.GetArrayName(k): [None if v != v or abs(v) == float("inf") else v for v in vtk_to_numpy(pd.GetArray(k)).tolist()]
                  for k in range(pd.GetNumberOfArrays())}}
 out["time_days"] = float(vtk_to_numpy(poly.GetFieldData().GetArray("TimeDays"))[0])
 print(json.dumps(out))
@@ -159,8 +189,8 @@ print(json.dumps(out))
         let got: Vec<Option<f64>> =
             serde_json::from_value(v["arrays"][name].clone()).unwrap_or_else(|_| panic!("VTK lacks {name}"));
         let want = csv.column(name);
-        // NaN exactly where the CSV has it, then the values.
-        assert!(got.iter().zip(&want).all(|(g, w)| g.is_none() == w.is_nan()), "VTK {name}: NaN elsewhere");
+        // NaN or infinity exactly where the CSV has it, then the values.
+        assert!(got.iter().zip(&want).all(|(g, w)| g.is_some() == w.is_finite()), "VTK {name}: NaN elsewhere");
         let (got, want): (Vec<f64>, Vec<f64>) = got.iter().zip(&want).filter_map(|(g, w)| g.map(|g| (g, *w))).unzip();
         let tol = 1e-6 * want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
         assert!(worst_difference(&got, &want) <= tol, "VTK {name} differs from the solver's values");
@@ -244,19 +274,9 @@ fn the_exported_axial_stress_balances_the_section() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let script = format!(
         r#"
-import json, os, glob
-import numpy as np
-import vtk
-from vtk.util.numpy_support import vtk_to_numpy
+{VTP_READER}
 last = sorted(glob.glob(os.path.join({dir:?}, "D1_step*.vtp")))[-1]
-r = vtk.vtkXMLPolyDataReader()
-r.SetFileName(last)
-r.Update()
-assert r.GetErrorCode() == 0
-poly = r.GetOutput()
-pd = poly.GetPointData()
-a = lambda name: vtk_to_numpy(pd.GetArray(name)).astype(float)
-p = vtk_to_numpy(poly.GetPoints().GetData())[:, :2].astype(float)
+p, a = read_vtp(last)
 zz, xx, yy = a("stress_zz_mpa"), a("stress_xx_mpa"), a("stress_yy_mpa")
 r_mm = np.hypot(p[:, 0], p[:, 1])
 inner = r_mm < r_mm.max() - 2.0
@@ -278,4 +298,68 @@ print(json.dumps({{
     assert!(v["largest"].as_f64().unwrap() > 0.1, "{v}");
     assert!(force < 1e-4, "{v}");
     assert!(rms < 0.02, "{v}");
+}
+
+/// docs/model.md §7.8: the strip's crack, exported and read back with VTK's own reader, under
+/// each kernel. From the recorded fields alone: the gripped ends do not move (|u_x| below 10⁻³
+/// of the jump), and while the crack opens (no particle cracked through, the widest opening
+/// above 1 µm) the widest `crack_opening_um` is the jump in `displacement_x_um` at mid-length
+/// between straight lines fitted to each half away from the crack (within 10 %, the bound of
+/// the solver's own test `the_band_opens_by_the_displacement_jump_across_it`).
+#[test]
+fn the_exported_opening_is_the_jump_in_the_exported_displacement() {
+    /// Half-length (mm) of the zone about the crack and of the zone at each grip left out of the fits.
+    const LEFT_OUT_MM: f64 = 5.0;
+    for kernel in ["wendland_c2", "cubic_spline"] {
+        let dir = tempfile::tempdir().unwrap();
+        let export = dir.path().join("export");
+        let out = common::workbench()
+            .args(["--preset", "strip", "--quiet", "--every", "10", "--set"])
+            .arg(format!("numerics.kernel=\"{kernel}\""))
+            .arg("--export")
+            .arg(&export)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let script = format!(
+            r#"
+{VTP_READER}
+rows = []
+for path in sorted(glob.glob(os.path.join({dir:?}, "strip_step*.vtp"))):
+    p, a = read_vtp(path)
+    x = p[:, 0]
+    ux, w = a("displacement_x_um"), a("crack_opening_um")
+    if np.isinf(w).any() or w.max() <= 1.0:
+        continue
+    mid = 0.5 * (x.min() + x.max())
+    left = (x > x.min() + {out}) & (x < mid - {out})
+    right = (x < x.max() - {out}) & (x > mid + {out})
+    fit = lambda side: np.polyval(np.polyfit(x[side], ux[side], 1), mid)
+    ends = (x == x.min()) | (x == x.max())
+    rows.append({{"widest": float(w.max()), "jump": float(fit(right) - fit(left)), "ends": float(np.abs(ux[ends]).max())}})
+print(json.dumps(rows))
+"#,
+            dir = export.display().to_string(),
+            out = LEFT_OUT_MM
+        );
+        let rows: Vec<serde_json::Value> = serde_json::from_str(&common::python(&script)).unwrap();
+        assert!(rows.len() >= 5, "{kernel}: only {} exported steps with an open band", rows.len());
+        let mut worst = 0.0f64;
+        for r in &rows {
+            let (widest, jump, ends) =
+                (r["widest"].as_f64().unwrap(), r["jump"].as_f64().unwrap(), r["ends"].as_f64().unwrap());
+            assert!(ends < 1e-3 * jump, "the grips move by {ends} µm against a jump of {jump} µm");
+            worst = worst.max((widest / jump - 1.0).abs());
+        }
+        println!(
+            "{kernel}: from the VTK files the widest opening is within {:.2} % of the displacement jump over {} steps",
+            100.0 * worst,
+            rows.len()
+        );
+        assert!(
+            worst < 0.1,
+            "{kernel}: the exported opening is {:.1} % off the exported jump: {rows:?}",
+            100.0 * worst
+        );
+    }
 }

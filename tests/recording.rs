@@ -237,8 +237,10 @@ import rerun.experimental as rrx
 from datafusion import col
 store = rrx.RrdReader({path:?}).stream().collect()
 schema = store.schema()
-t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:damage"), col("/sim/particles:stress_xx"), col("/sim/particles:max_principal_stress")).to_arrow_table()
-rows = [r for r in zip(*[t.column(i).to_pylist() for i in range(4)]) if r[1] is not None]
+t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:damage"), col("/sim/particles:stress_xx"), col("/sim/particles:max_principal_stress"), col("/sim/particles:crack_opening_um")).to_arrow_table()
+rows = [r for r in zip(*[t.column(i).to_pylist() for i in range(5)]) if r[1] is not None]
+# An opening cracked through is infinite, which JSON lacks: null.
+rows[-1] = list(rows[-1][:4]) + [[w if w == w and abs(w) != float("inf") else None for w in rows[-1][4]]]
 c = store.reader(index="step", contents="/sim/cracks").select("step", col("/sim/cracks:LineStrips2D:strips")).to_arrow_table()
 strips = [r for r in zip(*[c.column(i).to_pylist() for i in range(2)]) if r[1] is not None][-1]
 print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": strips}}))
@@ -282,6 +284,20 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": s
     let solver = sim.mechanics().unwrap().max_principal_stress();
     let worst = principal.iter().zip(&solver).map(|(a, b)| (a - b * 1e-6).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-4, "max principal stress differs by {worst} MPa");
+    // The crack band's opening (µm; docs/model.md §7.8), float32 in the file, infinite (null
+    // here) exactly where the solver's is.
+    let opening: Vec<Option<f64>> = serde_json::from_value(last[4].clone()).unwrap();
+    let solver = sim.crack_openings_m().unwrap();
+    assert_eq!(opening.len(), solver.len());
+    for (i, (got, want)) in opening.iter().zip(&solver).enumerate() {
+        match got {
+            None => assert!(want.is_infinite(), "particle {i}: recorded through, solver {want} m"),
+            Some(w) => {
+                assert!((w - want * 1e6).abs() <= 1e-6 * (want * 1e6).max(1.0), "particle {i}: {w} µm, {want} m")
+            }
+        }
+    }
+    assert!(solver.iter().any(|&w| w > 0.0), "C4 should open a crack within 3 days");
 
     // `/sim/cracks` is the cracks' skeleton (docs/model.md §14): links between lattice
     // neighbours (a side, dx, or a corner, √2 dx), as long together as the skeleton of every

@@ -9,7 +9,7 @@ use base64::Engine as _;
 
 use super::atomic::write_atomically;
 use super::{Observer, RunOutcome};
-use crate::solver::units::{MM_PER_M, MPA_PER_PA, SECONDS_PER_DAY};
+use crate::solver::units::{MM_PER_M, MPA_PER_PA, SECONDS_PER_DAY, UM_PER_M};
 use crate::solver::{Simulation, StepMetrics};
 
 /// One particle field as exported: a name and a value per real particle.
@@ -18,8 +18,9 @@ struct Field {
     values: Vec<f64>,
 }
 
-/// The fields of the current state: phase and humidity always, damage, the intact strength and
-/// stresses (MPa) when the scene computes them.
+/// The fields of the current state: phase and humidity always; damage, the intact strength, the
+/// crack band's opening (µm, infinite once cracked through: docs/model.md §7.8), displacements
+/// (µm) and stresses (MPa) when the scene computes them.
 fn fields(sim: &Simulation) -> Vec<Field> {
     let mut out = vec![
         Field { name: "phase", values: sim.phases().iter().map(|&p| p as u8 as f64).collect() },
@@ -31,7 +32,14 @@ fn fields(sim: &Simulation) -> Vec<Field> {
     if let Some(values) = super::intact_strength_mpa(sim) {
         out.push(Field { name: "tensile_strength_mpa", values });
     }
+    if let Some(w) = sim.crack_openings_m() {
+        out.push(Field { name: "crack_opening_um", values: w.iter().map(|w| w * UM_PER_M).collect() });
+    }
     if let Some(m) = sim.mechanics() {
+        let u = m.displacement();
+        for (k, name) in ["displacement_x_um", "displacement_y_um"].into_iter().enumerate() {
+            out.push(Field { name, values: u.iter().map(|v| v[k] * UM_PER_M).collect() });
+        }
         let s = m.stress();
         for (k, name) in ["stress_xx_mpa", "stress_yy_mpa", "stress_xy_mpa"].into_iter().enumerate() {
             out.push(Field { name, values: s.iter().map(|v| v[k] * MPA_PER_PA).collect() });

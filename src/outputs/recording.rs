@@ -21,7 +21,7 @@ use super::blueprint::{self, Layout};
 use super::{LogLevel, Observer, RunOutcome};
 use crate::config::Preset;
 use crate::render::colormap;
-use crate::solver::units::{MM_PER_M, MPA_PER_PA, SECONDS_PER_DAY};
+use crate::solver::units::{MM_PER_M, MPA_PER_PA, SECONDS_PER_DAY, UM_PER_M};
 use crate::solver::{Effect, Simulation, StepMetrics};
 
 /// Rerun application id (docs/model.md §14).
@@ -377,11 +377,14 @@ impl Observer for RerunObserver {
             )?;
         }
         if let Some(damage) = sim.damage() {
-            rec.log(
-                "/sim/particles",
-                &AnyValues::default()
-                    .with_component_from_data("damage", Arc::new(Float32Array::from(damage.clone())) as ArrayRef),
-            )?;
+            let mut columns = AnyValues::default()
+                .with_component_from_data("damage", Arc::new(Float32Array::from(damage.clone())) as ArrayRef);
+            // The crack band's opening per particle (µm, infinite once cracked through; docs/model.md §7.8).
+            if let Some(w) = sim.crack_openings_m() {
+                columns =
+                    columns.with_component_from_data("crack_opening_um", f32_column(w.iter().map(|w| w * UM_PER_M)));
+            }
+            rec.log("/sim/particles", &columns)?;
             let failed: Vec<[f32; 2]> =
                 damage.iter().zip(&self.positions).filter(|(d, _)| **d > 0.5).map(|(_, p)| *p).collect();
             rec.log(

@@ -15,3 +15,5 @@ pub const MPA_PER_PA: f64 = 1e-6;
 pub const PA_PER_GPA: f64 = 1e9;
 /// Metres per micrometre (crack openings).
 pub const M_PER_UM: f64 = 1e-6;
+/// Micrometres per metre (output crack openings and displacements).
+pub const UM_PER_M: f64 = 1e6;
