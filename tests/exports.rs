@@ -11,11 +11,12 @@ use workbench::solver::Simulation;
 const SETS: [&str; 3] = ["geometry.dx_mm=2", "drying.t_end_days=5", "drying.alpha=6e-4"];
 const EVERY: usize = 5;
 /// The fields a cracking scene exports, beside the positions (README "Exports and pictures").
-const FIELDS: [&str; 11] = [
+const FIELDS: [&str; 12] = [
     "phase",
     "humidity",
     "damage",
     "tensile_strength_mpa",
+    "dissipated_energy_j_per_m2",
     "crack_opening_um",
     "displacement_x_um",
     "displacement_y_um",
@@ -362,4 +363,56 @@ print(json.dumps(rows))
             100.0 * worst
         );
     }
+}
+
+/// docs/model.md §7.1: the fracture energy each particle dissipated, exported per unit crack
+/// area of a one-particle band (`dissipated_energy_j_per_m2`) and read back with VTK's reader.
+/// Once the strip's crack has opened through, every row of particles across it holds the
+/// mortar's G_f (each row within 5 %, their mean within 2 %: the teeth's drops overshoot
+/// their strengths a little, docs/model.md §7.4), and the field summed over the particles'
+/// cells is the summary's `dissipated_energy_j_per_m` (to the float32 of the file).
+#[test]
+fn the_exported_fracture_energy_holds_g_f_across_the_crack() {
+    let dir = tempfile::tempdir().unwrap();
+    let (export, summary) = (dir.path().join("export"), dir.path().join("strip.json"));
+    let out = common::workbench()
+        .args(["--preset", "strip", "--quiet", "--every", "100000", "--export"])
+        .arg(&export)
+        .arg("--summary")
+        .arg(&summary)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let script = format!(
+        r#"{VTP_READER}
+p, a = read_vtp(sorted(glob.glob(os.path.join({dir:?}, "strip_step*.vtp")))[-1])
+e, d = a("dissipated_energy_j_per_m2"), a("damage")
+rows = sorted(set(np.round(p[:, 1], 6)))
+print(json.dumps({{
+    "rows": [float(e[np.isclose(p[:, 1], y)].sum()) for y in rows],
+    "spacing_mm": float(np.diff(rows).min()),
+    "cracked": int((d == 1).sum()),
+    "cell_sum": float(e.sum()),
+}}))
+"#,
+        dir = export.display().to_string()
+    );
+    let v: serde_json::Value = serde_json::from_str(&common::python(&script)).unwrap();
+    let rows: Vec<f64> = serde_json::from_value(v["rows"].clone()).unwrap();
+    let gf = common::config("strip", &[]).materials.mortar.fracture_energy_n_per_m;
+    let mean = rows.iter().sum::<f64>() / rows.len() as f64;
+    println!(
+        "from the VTK file: {} rows across the crack hold {:.2}–{:.2} J/m² (mean {mean:.2}) against G_f {gf} N/m",
+        rows.len(),
+        rows.iter().copied().fold(f64::INFINITY, f64::min),
+        rows.iter().copied().fold(0.0, f64::max)
+    );
+    assert!(v["cracked"].as_u64().unwrap() as usize >= rows.len(), "the strip has not cracked through: {v}");
+    assert!(rows.iter().all(|r| (r / gf - 1.0).abs() < 0.05), "rows {rows:?} against G_f {gf}");
+    assert!((mean / gf - 1.0).abs() < 0.02, "mean {mean} against G_f {gf}");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let total = s["steps"].as_array().unwrap().last().unwrap()["dissipated_energy_j_per_m"].as_f64().unwrap();
+    // Each cell is dx wide: J/m² × dx (m) is J per metre of thickness.
+    let cell_sum = v["cell_sum"].as_f64().unwrap() * v["spacing_mm"].as_f64().unwrap() * 1e-3;
+    assert!((cell_sum / total - 1.0).abs() < 1e-5, "the field sums to {cell_sum} J/m, the summary says {total}");
 }

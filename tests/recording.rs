@@ -237,10 +237,10 @@ import rerun.experimental as rrx
 from datafusion import col
 store = rrx.RrdReader({path:?}).stream().collect()
 schema = store.schema()
-t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:damage"), col("/sim/particles:stress_xx"), col("/sim/particles:max_principal_stress"), col("/sim/particles:crack_opening_um")).to_arrow_table()
-rows = [r for r in zip(*[t.column(i).to_pylist() for i in range(5)]) if r[1] is not None]
+t = store.reader(index="step", contents="/sim/particles").select("step", col("/sim/particles:damage"), col("/sim/particles:stress_xx"), col("/sim/particles:max_principal_stress"), col("/sim/particles:crack_opening_um"), col("/sim/particles:dissipated_energy_j_per_m2")).to_arrow_table()
+rows = [r for r in zip(*[t.column(i).to_pylist() for i in range(6)]) if r[1] is not None]
 # An opening cracked through is infinite, which JSON lacks: null.
-rows[-1] = list(rows[-1][:4]) + [[w if w == w and abs(w) != float("inf") else None for w in rows[-1][4]]]
+rows[-1] = list(rows[-1][:4]) + [[w if w == w and abs(w) != float("inf") else None for w in rows[-1][4]], rows[-1][5]]
 c = store.reader(index="step", contents="/sim/cracks").select("step", col("/sim/cracks:LineStrips2D:strips")).to_arrow_table()
 strips = [r for r in zip(*[c.column(i).to_pylist() for i in range(2)]) if r[1] is not None][-1]
 print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": strips}}))
@@ -298,6 +298,12 @@ print(json.dumps({{"paths": schema.entity_paths(), "last": rows[-1], "strips": s
         }
     }
     assert!(solver.iter().any(|&w| w > 0.0), "C4 should open a crack within 3 days");
+    // The dissipated energy per unit crack area (J/m², docs/model.md §7.1) times each cell's
+    // width dx sums to the scene's dissipated energy per metre.
+    let energy: Vec<f64> = serde_json::from_value(last[5].clone()).unwrap();
+    let total: f64 = energy.iter().sum::<f64>() * sim.particles().dx;
+    let expected = sim.dissipated_energy_j_per_m().unwrap();
+    assert!(expected > 0.0 && (total / expected - 1.0).abs() < 1e-5, "recorded {total} J/m, solver {expected} J/m");
 
     // `/sim/cracks` is the cracks' skeleton (docs/model.md §14): links between lattice
     // neighbours (a side, dx, or a corner, √2 dx), as long together as the skeleton of every

@@ -19,6 +19,7 @@ struct Field {
 }
 
 /// The fields of the current state: phase and humidity always; damage, the intact strength, the
+/// fracture energy dissipated (J/m² of a one-particle band: G_f once cracked through), the
 /// crack band's opening (µm, infinite once cracked through: docs/model.md §7.8), displacements
 /// (µm) and stresses (MPa) when the scene computes them.
 fn fields(sim: &Simulation) -> Vec<Field> {
@@ -31,6 +32,9 @@ fn fields(sim: &Simulation) -> Vec<Field> {
     }
     if let Some(values) = super::intact_strength_mpa(sim) {
         out.push(Field { name: "tensile_strength_mpa", values });
+    }
+    if let Some(values) = sim.dissipated_energy_j_per_m2() {
+        out.push(Field { name: "dissipated_energy_j_per_m2", values });
     }
     if let Some(w) = sim.crack_openings_m() {
         out.push(Field { name: "crack_opening_um", values: w.iter().map(|w| w * UM_PER_M).collect() });

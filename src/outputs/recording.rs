@@ -379,6 +379,9 @@ impl Observer for RerunObserver {
         if let Some(damage) = sim.damage() {
             let mut columns = AnyValues::default()
                 .with_component_from_data("damage", Arc::new(Float32Array::from(damage.clone())) as ArrayRef);
+            if let Some(e) = sim.dissipated_energy_j_per_m2() {
+                columns = columns.with_component_from_data("dissipated_energy_j_per_m2", f32_column(e.into_iter()));
+            }
             // The crack band's opening per particle (µm, infinite once cracked through; docs/model.md §7.8).
             if let Some(w) = sim.crack_openings_m() {
                 columns =

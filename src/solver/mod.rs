@@ -442,6 +442,8 @@ struct FractureState {
     tooth: Vec<u16>,
     /// Energy dissipated so far (J per m of thickness).
     dissipated_j_per_m: f64,
+    /// Energy dissipated so far by each real particle, per unit volume (J/m³).
+    dissipated_j_per_m3: Vec<f64>,
     /// Particles whose first crack σ_zz drove (generalised plane strain, docs/model.md §6.1).
     axial_first: usize,
 }
@@ -450,6 +452,15 @@ struct FractureState {
 /// the gripped strip the displacement jump across its crack is 1.93–1.99 times the band's
 /// inelastic strain times dx, at dx = 1 and 0.5 mm alike (docs/model.md §7.4, §7.8).
 const BAND_OPENING_SPREAD: f64 = 2.0;
+
+impl FractureState {
+    /// Books the energy density `j_per_m3` that particle `i` of cell volume `volume_m2` (per m
+    /// of thickness) releases in one drop of its saw-tooth.
+    fn dissipate(&mut self, i: usize, j_per_m3: f64, volume_m2: f64) {
+        self.dissipated_j_per_m3[i] += j_per_m3;
+        self.dissipated_j_per_m += j_per_m3 * volume_m2;
+    }
+}
 
 /// A drying concrete disk: particles, meso-structure, fields and the stages that step them.
 pub struct Simulation {
@@ -784,6 +795,15 @@ impl Simulation {
     /// The energy dissipated by fracture so far (J per m of thickness), with `cracking`.
     pub fn dissipated_energy_j_per_m(&self) -> Option<f64> {
         self.fracture.as_ref().map(|f| f.dissipated_j_per_m)
+    }
+
+    /// The fracture energy each real particle has dissipated so far per unit crack area of a
+    /// band one particle wide (J/m², its energy density times dx; docs/model.md §7.1): its
+    /// phase's G_f once it has cracked through, whatever the spacing, so that a crack crossing
+    /// a row of particles sums to G_f along the row. With `cracking`.
+    pub fn dissipated_energy_j_per_m2(&self) -> Option<Vec<f64>> {
+        let f = self.fracture.as_ref()?;
+        Some(f.dissipated_j_per_m3.iter().map(|e| e * self.particles.dx).collect())
     }
 
     /// Under the crack band, each real particle's crack opening (m; docs/model.md §7.8): the
@@ -1226,9 +1246,10 @@ impl Simulation {
                     // Breakable particles are cement: their modulus and strength age and creep
                     // (docs/model.md §5.2), and each tooth's energy goes as f_t²/E.
                     let youngs = modulus_factor * self.materials[i].youngs_modulus_pa;
-                    fracture.dissipated_j_per_m +=
-                        law.remaining_energy_density(k, youngs) * strength_factor.powi(2) * volume;
-                    fracture.tooth[i] = law.teeth() as u16;
+                    let (released_j_per_m3, teeth) =
+                        (law.remaining_energy_density(k, youngs) * strength_factor.powi(2), law.teeth());
+                    fracture.dissipate(i, released_j_per_m3, volume);
+                    fracture.tooth[i] = teeth as u16;
                     self.strength_pa[i] = None;
                     changes.push((i, 0.0));
                     newly_failed += 1;
@@ -1241,11 +1262,14 @@ impl Simulation {
                     if k == 0 && m.axial_governs(i) {
                         fracture.axial_first += 1;
                     }
-                    fracture.dissipated_j_per_m += law.drop_energy_density(k, sigma1, youngs) * volume;
+                    let drop_j_per_m3 = law.drop_energy_density(k, sigma1, youngs);
+                    let (next_strength, next_stiffness, teeth) =
+                        (law.strength_pa.get(k + 1).copied(), law.stiffness[k + 1], law.teeth());
+                    fracture.dissipate(i, drop_j_per_m3, volume);
                     fracture.tooth[i] += 1;
-                    self.strength_pa[i] = law.strength_pa.get(k + 1).copied();
-                    changes.push((i, law.stiffness[k + 1]));
-                    if k + 1 == law.teeth() {
+                    self.strength_pa[i] = next_strength;
+                    changes.push((i, next_stiffness));
+                    if k + 1 == teeth {
                         newly_failed += 1;
                     }
                 }
@@ -1352,5 +1376,12 @@ fn fracture_state(
         };
         law_of.push(Some(u16::try_from(index).expect("fewer than 65,536 softening laws")));
     }
-    Ok(FractureState { laws, law_of, tooth: vec![0; n], dissipated_j_per_m: 0.0, axial_first: 0 })
+    Ok(FractureState {
+        laws,
+        law_of,
+        tooth: vec![0; n],
+        dissipated_j_per_m: 0.0,
+        dissipated_j_per_m3: vec![0.0; n],
+        axial_first: 0,
+    })
 }
