@@ -30,9 +30,10 @@ struct StripRun {
     residual_pa: f64,
 }
 
-fn run_strip(dx_mm: f64) -> StripRun {
+fn run_strip(dx_mm: f64, sets: &[&str]) -> StripRun {
     let dx = format!("geometry.dx_mm={dx_mm}");
-    let config = common::config("strip", &[dx.as_str()]);
+    let all: Vec<&str> = std::iter::once(dx.as_str()).chain(sets.iter().copied()).collect();
+    let config = common::config("strip", &all);
     let strength = config.materials.mortar.tensile_strength_pa.unwrap();
     let gf = config.materials.mortar.fracture_energy_n_per_m;
     let workbench::solver::Shape::Strip(strip) = config.shape else { panic!("the strip preset is a strip") };
@@ -96,8 +97,21 @@ fn at(curve: &[(f64, f64)], dh: f64) -> f64 {
 
 #[test]
 fn strip_cracks_at_its_strength_and_dissipates_gf_times_width_at_every_dx() {
-    let runs: Vec<StripRun> = [1.0, 0.5, 0.25].into_iter().map(run_strip).collect();
-    for r in &runs {
+    check_strip(&[1.0, 0.5, 0.25].map(|dx| run_strip(dx, &[])));
+}
+
+/// docs/model.md §7.10: with every drop capped at half the stress (more teeth near the peak,
+/// where the cubic spacing's first drops grow with 1/dx) the strip still cracks at its
+/// strength and dissipates G_f·W at every dx, on softening curves that agree as closely.
+#[test]
+fn a_capped_saw_tooth_keeps_the_strip_at_its_strength_and_energy() {
+    check_strip(&[1.0, 0.5, 0.25].map(|dx| run_strip(dx, &["cracks.max_tooth_drop=0.5"])));
+}
+
+/// The strip's checks at each dx (first crack, energy, stress left) and across them (the
+/// softening branch).
+fn check_strip(runs: &[StripRun]) {
+    for r in runs {
         let crack = r.first_crack_pa / r.weak_strength_pa - 1.0;
         let energy = r.dissipated_j_per_m / r.gf_times_width - 1.0;
         println!(
@@ -118,8 +132,9 @@ fn strip_cracks_at_its_strength_and_dissipates_gf_times_width_at_every_dx() {
         assert!(r.residual_pa < 0.02 * r.weak_strength_pa, "dx {}: {:.4} MPa left", r.dx_mm, r.residual_pa / 1e6);
     }
     // The softening branch, sampled from just after the peak to the end: the three resolutions
-    // agree within 12 % of the strength (RMS; measured 6.4 % and 9.1 %, the saw-tooth's ripple
-    // falling at other humidities at other dx).
+    // agree within 12 % of the strength (RMS; measured 0.97 % and 1.19 % at 0.5 and 0.25 mm,
+    // 0.73 % and 1.06 % with the drop cap; the saw-tooth's ripple falls at other humidities at
+    // other dx).
     let start = runs[0].curve.iter().find(|c| c.1 < 0.9 * runs[0].weak_strength_pa && c.0 > 0.0).unwrap().0;
     let stop = runs.iter().map(|r| r.curve.last().unwrap().0).fold(f64::INFINITY, f64::min);
     for r in &runs[1..] {

@@ -193,6 +193,19 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
     assert!(load_with(&["cracks.softening=\"exponential\""]).is_ok());
     let err = load_with(&["cracks.min_opening_um=-1"]).unwrap_err();
     assert!(err.to_string().contains("cracks.min_opening_um") && err.to_string().contains("0 ≤ value"), "{err}");
+    for bad in ["cracks.max_tooth_drop=0", "cracks.max_tooth_drop=1.5"] {
+        let err = load_with(&[bad]).unwrap_err();
+        assert!(
+            err.to_string().contains("cracks.max_tooth_drop") && err.to_string().contains("0 < value ≤ 1"),
+            "{err}"
+        );
+    }
+    assert!(load_with(&["cracks.max_tooth_drop=0.5"]).is_ok());
+    let err = load_with(&["cracks.model=\"strength\"", "cracks.max_tooth_drop=0.5"]).unwrap_err();
+    assert!(
+        err.to_string().contains("cracks.max_tooth_drop") && err.to_string().contains("allowed with it: 1"),
+        "{err}"
+    );
     let err = load_with(&["cracks.model=\"strength\"", "cracks.min_opening_um=1"]).unwrap_err();
     assert!(
         err.to_string().contains("cracks.min_opening_um") && err.to_string().contains("allowed with it: 0"),

@@ -382,6 +382,7 @@ impl Preset {
                 model: s.cracks.model,
                 teeth: s.cracks.teeth as usize,
                 softening: s.cracks.softening,
+                max_tooth_drop: s.cracks.max_tooth_drop,
                 scatter: StrengthScatter {
                     cov: s.cracks.strength_cov,
                     correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,

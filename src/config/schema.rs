@@ -505,6 +505,9 @@ pub struct Cracks {
     pub model: CrackModel,
     pub teeth: u64,
     pub softening: Softening,
+    /// The largest share of its stress a particle loses in one drop before its last
+    /// (docs/model.md §7.1): 1, the teeth of the cubic spacing only.
+    pub max_tooth_drop: f64,
     pub failure_band: f64,
     pub max_rounds: u64,
     pub adjacency_mm: f64,
@@ -528,6 +531,7 @@ impl Default for Cracks {
             model: CrackModel::CrackBand,
             teeth: 10,
             softening: Softening::Linear,
+            max_tooth_drop: crate::solver::fracture::NO_DROP_CAP,
             failure_band: 0.05,
             max_rounds: 2_000,
             // The direct and diagonal neighbours of the seed's 0.5 mm lattice (1.5 spacings),

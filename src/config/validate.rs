@@ -221,6 +221,16 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             ),
         );
     }
+    if scene.cracks.model == CrackModel::Strength && scene.cracks.max_tooth_drop != crate::solver::fracture::NO_DROP_CAP
+    {
+        return invalid(
+            "cracks.max_tooth_drop",
+            format!(
+                "= {} caps the crack band's saw-tooth drops; the seed's law (cracks.model = \"strength\") has one tooth (allowed with it: 1)",
+                number(scene.cracks.max_tooth_drop)
+            ),
+        );
+    }
     let history = has(Effect::Creep) || has(Effect::Ageing);
     if history && scene.mechanics.solver != MechanicsSolverKind::TotalLagrangianCg {
         return invalid(

@@ -20,6 +20,12 @@ use serde::{Deserialize, Serialize};
 /// that the first teeth resolve the first micrometres of opening (docs/model.md §7.1).
 const TOOTH_SPACING_POWER: i32 = 3;
 
+/// `max_drop` of a saw-tooth whose teeth are the N of the cubic spacing only (the default).
+pub const NO_DROP_CAP: f64 = 1.0;
+
+/// Bisections that place a tooth between two of the cubic spacing (to 2⁻⁶⁰ of the branch).
+const SHARE_BISECTIONS: usize = 60;
+
 /// Which fracture law the cracking effect uses (docs/model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -124,7 +130,7 @@ impl SawTooth {
         band_m: f64,
         teeth: usize,
     ) -> Result<Self, SawToothError> {
-        Self::softening(Softening::Linear, youngs_pa, strength_pa, gf_n_per_m, band_m, teeth)
+        Self::softening(Softening::Linear, youngs_pa, strength_pa, gf_n_per_m, band_m, teeth, NO_DROP_CAP)
     }
 
     /// As [`Self::linear_softening`] on the envelope `law` (docs/model.md §7.1). The band must
@@ -132,6 +138,12 @@ impl SawTooth {
     /// falls while h < E / max|dσ/dw|, and the steepest |dσ/dw| is f_t |g′(0)| / w_u with
     /// w_u = G_f / (f_t ∫g), so h < E G_f / (f_t² ∫g |g′(0)|): the linear law's 2 E G_f / f_t²
     /// (∫g = ½, |g′(0)| = 1) over 2 ∫g |g′(0)| (1.95 for the exponential envelope).
+    ///
+    /// `max_drop` (≤ 1) caps the share of its stress a particle loses in one drop before the
+    /// last, s_{k+1}/s_k ≥ 1 − max_drop: where two of the N teeth are further apart, teeth are
+    /// put between them on the envelope at that ratio (docs/model.md §7.1). The cubic spacing
+    /// keeps the openings of the teeth the same at every dx but not their drops: the first drop
+    /// keeps ε_0/ε_1 of the stress, and ε_1 − ε_0 = x_1 (ε_u − ε_0) grows as 1/dx.
     pub fn softening(
         law: Softening,
         youngs_pa: f64,
@@ -139,6 +151,7 @@ impl SawTooth {
         gf_n_per_m: f64,
         band_m: f64,
         teeth: usize,
+        max_drop: f64,
     ) -> Result<Self, SawToothError> {
         // One tooth drops straight to zero at f_t and dissipates ½ f_t ε_0 whatever ε_u is.
         assert!(teeth >= 2, "a softening saw-tooth needs at least two teeth");
@@ -153,13 +166,38 @@ impl SawTooth {
         }
         let target = gf_n_per_m / band_m;
         let eps0 = strength_pa / youngs_pa;
+        let keep = 1.0 - max_drop;
         let build = |eps_u: f64| {
             let n = teeth as f64;
-            let mut stiffness = Vec::with_capacity(teeth + 1);
-            let mut strength = Vec::with_capacity(teeth);
-            for k in 0..teeth {
-                // The share of the softening branch at tooth k: (k/N)³.
-                let x = (k as f64 / n).powi(TOOTH_SPACING_POWER);
+            // The secant factor of the envelope at the share x of its branch (1 at x = 0).
+            let secant = |x: f64| law.strength_share(x) * eps0 / (eps0 + x * (eps_u - eps0));
+            // The shares of the teeth: (k/N)³, with teeth between where a drop would exceed
+            // the cap, each where the secant is `keep` times the last one's (s decreases in x).
+            let mut shares = vec![0.0];
+            for k in 1..teeth {
+                let next = (k as f64 / n).powi(TOOTH_SPACING_POWER);
+                loop {
+                    let last = *shares.last().expect("tooth 0");
+                    let floor = keep * secant(last);
+                    if secant(next) >= floor {
+                        break;
+                    }
+                    let (mut lo, mut hi) = (last, next);
+                    for _ in 0..SHARE_BISECTIONS {
+                        let mid = 0.5 * (lo + hi);
+                        if secant(mid) > floor {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    shares.push(0.5 * (lo + hi));
+                }
+                shares.push(next);
+            }
+            let mut stiffness = Vec::with_capacity(shares.len() + 1);
+            let mut strength = Vec::with_capacity(shares.len());
+            for (k, &x) in shares.iter().enumerate() {
                 let eps = eps0 + x * (eps_u - eps0);
                 let f = if k == 0 { strength_pa } else { strength_pa * law.strength_share(x) };
                 // (Tooth 0 is the undamaged material, exactly.)
@@ -253,6 +291,48 @@ mod tests {
         assert!(fine < 0.2 * coarse && fine < 0.02, "{coarse:.2e} → {fine:.2e}");
     }
 
+    /// docs/model.md §7.1: the cubic spacing's first drop keeps less of the stress the finer
+    /// the band (ε_0/ε_1, with ε_1 − ε_0 ∝ 1/h); with `max_drop` every drop but the last keeps
+    /// at least 1 − max_drop of it at every band, the teeth still dissipate G_f, their peaks
+    /// lie on the envelope and the cubic spacing's teeth are among them; the cap 1 adds none.
+    #[test]
+    fn a_drop_cap_bounds_every_drop_whatever_the_band() {
+        const CAP: f64 = 0.5;
+        let first_keep = |law: &SawTooth| law.stiffness[1] / law.stiffness[0];
+        let mut uncapped_keeps = Vec::new();
+        for band in [1e-3, 0.5e-3, 0.25e-3] {
+            for softening in [Softening::Linear, Softening::Exponential] {
+                let plain = SawTooth::softening(softening, E, FT, GF, band, 10, NO_DROP_CAP).unwrap();
+                assert_eq!(plain, SawTooth::softening(softening, E, FT, GF, band, 10, 1.0).unwrap());
+                let capped = SawTooth::softening(softening, E, FT, GF, band, 10, CAP).unwrap();
+                let per_area = capped.energy_density(E) * band;
+                assert!((per_area / GF - 1.0).abs() < 1e-6, "band {band}: {per_area} J/m²");
+                let n = capped.teeth();
+                let worst = capped.stiffness[..n].windows(2).map(|w| w[1] / w[0]).fold(1.0, f64::min);
+                assert!(worst >= 1.0 - CAP - 1e-9, "band {band} {softening:?}: a drop keeps {worst}");
+                assert!(capped.stiffness.windows(2).all(|w| w[1] < w[0]));
+                for k in 1..n {
+                    let eps = capped.strength_pa[k] / (capped.stiffness[k] * E);
+                    let x = (eps - FT / E) / (capped.final_strain - FT / E);
+                    let envelope = FT * softening.strength_share(x);
+                    assert!((capped.strength_pa[k] / envelope - 1.0).abs() < 1e-9, "tooth {k} off the envelope");
+                }
+                println!(
+                    "band {} mm {softening:?}: first drop keeps {:.3} (cap {CAP}: {:.3}), {} teeth with the cap",
+                    band * 1e3,
+                    first_keep(&plain),
+                    first_keep(&capped),
+                    n
+                );
+                assert!(n > 10);
+                if softening == Softening::Linear {
+                    uncapped_keeps.push(first_keep(&plain));
+                }
+            }
+        }
+        assert!(uncapped_keeps.windows(2).all(|w| w[1] < w[0]), "{uncapped_keeps:?}");
+    }
+
     /// The exponential envelope starts at f_t, ends at zero, has the area and initial slope
     /// its energy and snap-back bound use (against a midpoint sum and a difference quotient),
     /// and its teeth dissipate G_f whatever the band, their peaks on the envelope; it drops the
@@ -268,7 +348,7 @@ mod tests {
         let slope = (1.0 - law.strength_share(1e-7)) / 1e-7;
         assert!((slope / law.initial_slope() - 1.0).abs() < 1e-5, "slope {slope} against {}", law.initial_slope());
         for band in [1e-3, 0.5e-3, 0.25e-3] {
-            let saw = SawTooth::softening(law, E, FT, GF, band, 10).unwrap();
+            let saw = SawTooth::softening(law, E, FT, GF, band, 10, NO_DROP_CAP).unwrap();
             assert!((saw.energy_density(E) * band / GF - 1.0).abs() < 1e-9, "band {band}");
             assert!(saw.stiffness.windows(2).all(|w| w[1] < w[0]) && saw.strength_pa.windows(2).all(|w| w[1] < w[0]));
             let eps0 = FT / E;
@@ -285,8 +365,8 @@ mod tests {
         }
         // The snap-back bound: 2 E G_f / f_t² over 2 ∫g |g′(0)|.
         let limit_m = 2.0 * E * GF / (FT * FT) / (2.0 * law.area() * law.initial_slope());
-        assert!(SawTooth::softening(law, E, FT, GF, 0.99 * limit_m, 10).is_ok());
-        assert!(SawTooth::softening(law, E, FT, GF, 1.01 * limit_m, 10).is_err());
+        assert!(SawTooth::softening(law, E, FT, GF, 0.99 * limit_m, 10, NO_DROP_CAP).is_ok());
+        assert!(SawTooth::softening(law, E, FT, GF, 1.01 * limit_m, 10, NO_DROP_CAP).is_err());
     }
 
     #[test]

@@ -277,6 +277,9 @@ pub struct FractureConfig {
     pub teeth: usize,
     /// The crack band's softening envelope.
     pub softening: Softening,
+    /// The largest share of its stress a particle loses in one tooth's drop before its last
+    /// (docs/model.md §7.1; 1: the N teeth of the cubic spacing only).
+    pub max_tooth_drop: f64,
     /// The scatter of the strength over the scene (docs/model.md §7.7).
     pub scatter: StrengthScatter,
 }
@@ -1367,6 +1370,7 @@ fn fracture_state(
                         m.fracture_energy_n_per_m,
                         config.dx_m,
                         config.fracture.teeth,
+                        config.fracture.max_tooth_drop,
                     )
                     .map_err(|source| SetupError::Softening { phase: phases[i].name(), source })?,
                 });
