@@ -170,7 +170,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.model", Range::OneOf(variant_names::<CrackModel>), "fracture law: the crack band (default) or the seed's strength (docs/model.md §7)"),
     key("cracks.teeth", Range::Integer { min: 2, max: 1000 }, "teeth of the crack band’s saw-tooth softening (one tooth cannot hold G_f)"),
     key("cracks.softening", Range::OneOf(variant_names::<Softening>), "the crack band's softening envelope: linear, or exponential with its steep start (docs/model.md §7.1)"),
-    key("cracks.max_tooth_drop", real(0.0, 1.0, true, false), "the largest share of its stress a particle of the crack band loses in one tooth's drop before its last (1: the cubic spacing's teeth only; docs/model.md §7.1)"),
+    key("cracks.max_tooth_drop", real(0.0, 1.0, true, false), "the largest share of its stress a particle of the crack band loses in one tooth's drop before its last (1: the cubic spacing's teeth only; docs/model.md §7.10)"),
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.adjacency_mm", real(0.0, 100.0, true, false), "damaged particles closer than this belong to one crack (mm; never less than the lattice's diagonal neighbours, 1.5 dx)"),

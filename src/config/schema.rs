@@ -506,7 +506,7 @@ pub struct Cracks {
     pub teeth: u64,
     pub softening: Softening,
     /// The largest share of its stress a particle loses in one drop before its last
-    /// (docs/model.md §7.1): 1, the teeth of the cubic spacing only.
+    /// (docs/model.md §7.10): 1, the teeth of the cubic spacing only.
     pub max_tooth_drop: f64,
     pub failure_band: f64,
     pub max_rounds: u64,

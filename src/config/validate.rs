@@ -10,7 +10,7 @@ use super::schema::{DiffusivityKind, EnvironmentKind, ShapeKind};
 use super::PresetError;
 use crate::solver::creep::{BasicCreep, CreepModel, KelvinChain};
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
-use crate::solver::fracture::CrackModel;
+use crate::solver::fracture::{CrackModel, NO_DROP_CAP};
 use crate::solver::mechanics::{MechanicsSolverKind, Plane};
 use crate::solver::{CoreContact, Effect};
 
@@ -221,8 +221,7 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             ),
         );
     }
-    if scene.cracks.model == CrackModel::Strength && scene.cracks.max_tooth_drop != crate::solver::fracture::NO_DROP_CAP
-    {
+    if scene.cracks.model == CrackModel::Strength && scene.cracks.max_tooth_drop != NO_DROP_CAP {
         return invalid(
             "cracks.max_tooth_drop",
             format!(

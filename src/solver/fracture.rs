@@ -141,7 +141,7 @@ impl SawTooth {
     ///
     /// `max_drop` (≤ 1) caps the share of its stress a particle loses in one drop before the
     /// last, s_{k+1}/s_k ≥ 1 − max_drop: where two of the N teeth are further apart, teeth are
-    /// put between them on the envelope at that ratio (docs/model.md §7.1). The cubic spacing
+    /// put between them on the envelope at that ratio (docs/model.md §7.10). The cubic spacing
     /// keeps the openings of the teeth the same at every dx but not their drops: the first drop
     /// keeps ε_0/ε_1 of the stress, and ε_1 − ε_0 = x_1 (ε_u − ε_0) grows as 1/dx.
     pub fn softening(
@@ -198,6 +198,8 @@ impl SawTooth {
             let mut stiffness = Vec::with_capacity(shares.len() + 1);
             let mut strength = Vec::with_capacity(shares.len());
             for (k, &x) in shares.iter().enumerate() {
+                // f/(E ε), the secant above written as the law always stored it, so that
+                // without a cap the teeth are the old ones bit for bit.
                 let eps = eps0 + x * (eps_u - eps0);
                 let f = if k == 0 { strength_pa } else { strength_pa * law.strength_share(x) };
                 // (Tooth 0 is the undamaged material, exactly.)
@@ -291,7 +293,7 @@ mod tests {
         assert!(fine < 0.2 * coarse && fine < 0.02, "{coarse:.2e} → {fine:.2e}");
     }
 
-    /// docs/model.md §7.1: the cubic spacing's first drop keeps less of the stress the finer
+    /// docs/model.md §7.10: the cubic spacing's first drop keeps less of the stress the finer
     /// the band (ε_0/ε_1, with ε_1 − ε_0 ∝ 1/h); with `max_drop` every drop but the last keeps
     /// at least 1 − max_drop of it at every band, the teeth still dissipate G_f, their peaks
     /// lie on the envelope and the cubic spacing's teeth are among them; the cap 1 adds none.

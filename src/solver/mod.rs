@@ -278,7 +278,7 @@ pub struct FractureConfig {
     /// The crack band's softening envelope.
     pub softening: Softening,
     /// The largest share of its stress a particle loses in one tooth's drop before its last
-    /// (docs/model.md §7.1; 1: the N teeth of the cubic spacing only).
+    /// (docs/model.md §7.10; 1: the N teeth of the cubic spacing only).
     pub max_tooth_drop: f64,
     /// The scatter of the strength over the scene (docs/model.md §7.7).
     pub scatter: StrengthScatter,
@@ -443,10 +443,8 @@ struct FractureState {
     law_of: Vec<Option<u16>>,
     /// The present tooth of each real particle.
     tooth: Vec<u16>,
-    /// Energy dissipated so far (J per m of thickness).
-    dissipated_j_per_m: f64,
-    /// Energy dissipated so far by each real particle, per unit volume (J/m³).
-    dissipated_j_per_m3: Vec<f64>,
+    /// The energy dissipated so far.
+    energy: EnergyBook,
     /// Particles whose first crack σ_zz drove (generalised plane strain, docs/model.md §6.1).
     axial_first: usize,
 }
@@ -456,12 +454,20 @@ struct FractureState {
 /// inelastic strain times dx, at dx = 1 and 0.5 mm alike (docs/model.md §7.4, §7.8).
 const BAND_OPENING_SPREAD: f64 = 2.0;
 
-impl FractureState {
+/// The fracture energy dissipated so far: in all (J per m of thickness) and by each real
+/// particle (J/m³). Its own field of [`FractureState`], so that it is booked while a law is
+/// borrowed.
+struct EnergyBook {
+    total_j_per_m: f64,
+    per_particle_j_per_m3: Vec<f64>,
+}
+
+impl EnergyBook {
     /// Books the energy density `j_per_m3` that particle `i` of cell volume `volume_m2` (per m
     /// of thickness) releases in one drop of its saw-tooth.
     fn dissipate(&mut self, i: usize, j_per_m3: f64, volume_m2: f64) {
-        self.dissipated_j_per_m3[i] += j_per_m3;
-        self.dissipated_j_per_m += j_per_m3 * volume_m2;
+        self.per_particle_j_per_m3[i] += j_per_m3;
+        self.total_j_per_m += j_per_m3 * volume_m2;
     }
 }
 
@@ -797,7 +803,7 @@ impl Simulation {
 
     /// The energy dissipated by fracture so far (J per m of thickness), with `cracking`.
     pub fn dissipated_energy_j_per_m(&self) -> Option<f64> {
-        self.fracture.as_ref().map(|f| f.dissipated_j_per_m)
+        self.fracture.as_ref().map(|f| f.energy.total_j_per_m)
     }
 
     /// The fracture energy each real particle has dissipated so far per unit crack area of a
@@ -806,7 +812,7 @@ impl Simulation {
     /// a row of particles sums to G_f along the row. With `cracking`.
     pub fn dissipated_energy_j_per_m2(&self) -> Option<Vec<f64>> {
         let f = self.fracture.as_ref()?;
-        Some(f.dissipated_j_per_m3.iter().map(|e| e * self.particles.dx).collect())
+        Some(f.energy.per_particle_j_per_m3.iter().map(|e| e * self.particles.dx).collect())
     }
 
     /// Under the crack band, each real particle's crack opening (m; docs/model.md §7.8): the
@@ -1249,10 +1255,12 @@ impl Simulation {
                     // Breakable particles are cement: their modulus and strength age and creep
                     // (docs/model.md §5.2), and each tooth's energy goes as f_t²/E.
                     let youngs = modulus_factor * self.materials[i].youngs_modulus_pa;
-                    let (released_j_per_m3, teeth) =
-                        (law.remaining_energy_density(k, youngs) * strength_factor.powi(2), law.teeth());
-                    fracture.dissipate(i, released_j_per_m3, volume);
-                    fracture.tooth[i] = teeth as u16;
+                    fracture.energy.dissipate(
+                        i,
+                        law.remaining_energy_density(k, youngs) * strength_factor.powi(2),
+                        volume,
+                    );
+                    fracture.tooth[i] = law.teeth() as u16;
                     self.strength_pa[i] = None;
                     changes.push((i, 0.0));
                     newly_failed += 1;
@@ -1265,14 +1273,11 @@ impl Simulation {
                     if k == 0 && m.axial_governs(i) {
                         fracture.axial_first += 1;
                     }
-                    let drop_j_per_m3 = law.drop_energy_density(k, sigma1, youngs);
-                    let (next_strength, next_stiffness, teeth) =
-                        (law.strength_pa.get(k + 1).copied(), law.stiffness[k + 1], law.teeth());
-                    fracture.dissipate(i, drop_j_per_m3, volume);
+                    fracture.energy.dissipate(i, law.drop_energy_density(k, sigma1, youngs), volume);
                     fracture.tooth[i] += 1;
-                    self.strength_pa[i] = next_strength;
-                    changes.push((i, next_stiffness));
-                    if k + 1 == teeth {
+                    self.strength_pa[i] = law.strength_pa.get(k + 1).copied();
+                    changes.push((i, law.stiffness[k + 1]));
+                    if k + 1 == law.teeth() {
                         newly_failed += 1;
                     }
                 }
@@ -1384,8 +1389,7 @@ fn fracture_state(
         laws,
         law_of,
         tooth: vec![0; n],
-        dissipated_j_per_m: 0.0,
-        dissipated_j_per_m3: vec![0.0; n],
+        energy: EnergyBook { total_j_per_m: 0.0, per_particle_j_per_m3: vec![0.0; n] },
         axial_first: 0,
     })
 }
