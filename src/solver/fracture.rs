@@ -305,7 +305,13 @@ mod tests {
         for band in [1e-3, 0.5e-3, 0.25e-3] {
             for softening in [Softening::Linear, Softening::Exponential] {
                 let plain = SawTooth::softening(softening, E, FT, GF, band, 10, NO_DROP_CAP).unwrap();
-                assert_eq!(plain, SawTooth::softening(softening, E, FT, GF, band, 10, 1.0).unwrap());
+                // Without a cap: the N teeth of the cubic spacing, none added.
+                assert_eq!(plain.teeth(), 10);
+                for k in 1..10 {
+                    let eps = plain.strength_pa[k] / (plain.stiffness[k] * E);
+                    let x = (eps - FT / E) / (plain.final_strain - FT / E);
+                    assert!((x / (k as f64 / 10.0).powi(3) - 1.0).abs() < 1e-9, "tooth {k} at share {x}");
+                }
                 let capped = SawTooth::softening(softening, E, FT, GF, band, 10, CAP).unwrap();
                 let per_area = capped.energy_density(E) * band;
                 assert!((per_area / GF - 1.0).abs() < 1e-6, "band {band}: {per_area} J/m²");
