@@ -103,6 +103,14 @@ enum Command {
         /// Fracture laws of the crack part (cracks.model), default strength,crack_band.
         #[arg(long, value_name = "MODEL,...", value_delimiter = ',')]
         crack_models: Option<Vec<String>>,
+        /// Override a preset key in every run of the crack part (TOML value), e.g.
+        /// --set cracks.max_tooth_drop=0.5; repeatable. The spacing, seed and law have their own
+        /// options.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Run the crack part alone (writes cracks.csv and study.md only).
+        #[arg(long)]
+        cracks_only: bool,
         #[command(flatten)]
         common: BatchArgs,
     },
@@ -288,6 +296,8 @@ fn main() -> ExitCode {
             crack_dx,
             seeds,
             crack_models,
+            set,
+            cracks_only,
             common: BatchArgs { force, presets_dir: dir, quiet },
         }) => {
             let options = study::StudyOptions {
@@ -298,6 +308,8 @@ fn main() -> ExitCode {
                 crack_dx_mm: crack_dx,
                 seeds,
                 crack_models,
+                crack_sets: set,
+                cracks_only,
                 quiet,
             };
             study::run(&options).map(|_| RunStatus::Completed)

@@ -121,6 +121,11 @@ fn a_bad_crack_part_is_refused_before_the_study_runs() {
     for (args, expect) in [
         (vec!["--crack-models", "strength,griffith"], "cracks.model"),
         (vec!["--crack-dx", "2,1.5", "--seeds", "1,2,3"], "--seeds"),
+        // --set: a value out of its range, and the keys the crack part chooses itself.
+        (vec!["--set", "cracks.max_tooth_drop=2"], "cracks.max_tooth_drop"),
+        (vec!["--set", "seed=4"], "--seeds"),
+        (vec!["--set", "geometry.dx_mm=1"], "--crack-dx"),
+        (vec!["--set", "cracks.model=\"strength\""], "--crack-models"),
     ] {
         let out = common::workbench().args(["study", "--quick", "--out"]).arg(dir.path()).args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -129,6 +134,50 @@ fn a_bad_crack_part_is_refused_before_the_study_runs() {
         assert!(!err.contains("[ 1]"), "{args:?} ran the study before refusing it: {err}");
         assert!(!dir.path().join("study.csv").exists());
     }
+}
+
+/// `--cracks-only --set KEY=VALUE`: the crack part alone, its runs under the override. Each
+/// row of `cracks.csv` is the run a user gets from the preset with the same keys (equilibria
+/// and CG iterations equal, so the override reached the solver), and the override changes it
+/// (here the drop cap of docs/model.md §7.10 at dx = 2 mm over a week: more equilibria).
+#[test]
+fn the_crack_part_runs_alone_and_under_a_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = "cracks.max_tooth_drop=0.5";
+    let out = common::workbench()
+        .args(["study", "--quick", "--quiet", "--cracks-only", "--crack-models", "crack_band", "--crack-dx", "2"])
+        .args(["--seeds", "1", "--set", cap, "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for absent in ["study.csv", "study.png"] {
+        assert!(!dir.path().join(absent).exists(), "--cracks-only wrote {absent}");
+    }
+    let md = std::fs::read_to_string(dir.path().join("study.md")).unwrap();
+    assert!(md.contains(cap) && md.contains("crack part only") && !md.contains("## Humidity"), "{md}");
+    let csv = std::fs::read_to_string(dir.path().join("cracks.csv")).unwrap();
+    let keys = split(csv.lines().next().unwrap());
+    let rows: Vec<BTreeMap<String, String>> =
+        csv.lines().skip(1).map(|l| keys.iter().cloned().zip(split(l)).collect::<BTreeMap<_, _>>()).collect();
+    assert_eq!(rows.len(), 1, "{csv}");
+    let run = |sets: &[&str]| {
+        let mut all = vec!["geometry.dx_mm=2", "seed=1", "drying.t_end_days=7"];
+        all.extend_from_slice(sets);
+        let mut sim = workbench::solver::Simulation::new(common::config("D1", &all)).unwrap();
+        while sim.step().unwrap().is_some() {}
+        let (c, m) = (sim.counts(), sim.metrics());
+        (c.mechanics_solves, c.mechanics_iterations, m.dissipated_energy_j_per_m.unwrap())
+    };
+    let (capped, uncapped) = (run(&[cap]), run(&[]));
+    let row = &rows[0];
+    let csv_counts =
+        (field(row, "equilibria").parse::<u64>().unwrap(), field(row, "mechanics_iterations").parse().unwrap());
+    println!("study row {csv_counts:?}; preset with the cap {capped:?}, without {uncapped:?}");
+    assert_eq!(csv_counts, (capped.0, capped.1), "the study's run is not the preset's under {cap}");
+    let energy: f64 = field(row, "dissipated_energy_j_per_m").parse().unwrap();
+    assert!((energy - capped.2).abs() <= 1e-6, "{energy} against {}", capped.2);
+    assert!(capped.0 > uncapped.0, "the cap did not change the run: {capped:?} against {uncapped:?}");
 }
 
 fn point(problem: Problem, wall_s: f64, error_pct: f64) -> Point {

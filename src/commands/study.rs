@@ -38,8 +38,18 @@ pub struct StudyOptions {
     pub seeds: Option<Vec<u32>>,
     /// Fracture laws of part 2 (`cracks.model` names); default both, the seed's first.
     pub crack_models: Option<Vec<String>>,
+    /// `KEY=VALUE` overrides of part 2's D1 runs (`--set`), for example a law's option; the
+    /// keys part 2 varies itself are refused ([`VARIED_BY_CRACK_PART`]).
+    pub crack_sets: Vec<String>,
+    /// Part 2 alone (`--cracks-only`): no accuracy sweep, so no `study.csv` or `study.png`.
+    pub cracks_only: bool,
     pub quiet: bool,
 }
+
+/// The keys part 2 sets on every run, with the option that chooses each: a `--set` of one of
+/// them would be overwritten, so it is refused.
+pub const VARIED_BY_CRACK_PART: [(&str, &str); 3] =
+    [("geometry.dx_mm", "--crack-dx"), ("seed", "--seeds"), ("cracks.model", "--crack-models")];
 
 /// Which exact solution a point is measured against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -416,8 +426,15 @@ pub struct StudyResult {
 pub fn run(options: &StudyOptions) -> Result<StudyResult> {
     let started = Instant::now();
     let outputs = ["study.csv", "cracks.csv", "study.md", "study.png"].map(|f| options.out_dir.join(f));
+    // With part 2 alone, study.csv and study.png are neither written nor in the way.
+    let written: Vec<&PathBuf> = outputs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !options.cracks_only || matches!(k, 1 | 2))
+        .map(|(_, p)| p)
+        .collect();
     if !options.force {
-        if let Some(existing) = outputs.iter().find(|p| p.exists()) {
+        if let Some(existing) = written.iter().find(|p| p.exists()) {
             anyhow::bail!("{} exists; pass --force to replace the study's outputs", existing.display());
         }
     }
@@ -434,7 +451,14 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
         options.crack_dx_mm.clone().unwrap_or_else(|| if options.quick { vec![2.0, 1.5] } else { vec![1.0, 0.5] });
     let seeds = seeds_per_dx(options.seeds.as_deref(), dxs.len(), if options.quick { 2 } else { 3 })?;
     let models = options.crack_models.clone().unwrap_or_else(|| vec!["strength".into(), "crack_band".into()]);
-    let extra: Vec<String> = if options.quick { sets(&["drying.t_end_days=7"]) } else { Vec::new() };
+    let mut extra: Vec<String> = if options.quick { sets(&["drying.t_end_days=7"]) } else { Vec::new() };
+    for set in &options.crack_sets {
+        let (key, _) = parse_set(set).with_context(|| format!("study --set {set}"))?;
+        if let Some((_, option)) = VARIED_BY_CRACK_PART.iter().find(|(varied, _)| *varied == key) {
+            anyhow::bail!("study --set {set}: the crack part sets {key} on every run itself; choose it with {option}");
+        }
+        extra.push(set.clone());
+    }
     let crack_scene = format!("D1 {}", extra.join(" ")).trim().to_string();
     for model in &models {
         for &dx_mm in &dxs {
@@ -442,7 +466,7 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
                 .with_context(|| format!("study crack part: --crack-models {model}, --crack-dx {dx_mm}"))?;
         }
     }
-    let plan = sweep(options.quick);
+    let plan = if options.cracks_only { Vec::new() } else { sweep(options.quick) };
     let mut points = Vec::new();
     for (k, (problem, varied, sets)) in plan.into_iter().enumerate() {
         let label = sets.join(" ");
@@ -487,11 +511,13 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
         }
     }
     let result = StudyResult { points, cracks, crack_scene, wall_s: started.elapsed().as_secs_f64() };
-    write_atomically(&outputs[0], points_csv(&result.points).as_bytes())?;
     write_atomically(&outputs[1], cracks_csv(&result.cracks).as_bytes())?;
     write_atomically(&outputs[2], markdown(&result, options.quick).as_bytes())?;
-    let (w, h, rgb) = error_plot(&result.points);
-    write_png(&outputs[3], &rgb, w, h)?;
+    if !options.cracks_only {
+        write_atomically(&outputs[0], points_csv(&result.points).as_bytes())?;
+        let (w, h, rgb) = error_plot(&result.points);
+        write_png(&outputs[3], &rgb, w, h)?;
+    }
     say(&format!("study: {:.0} s; wrote {}", result.wall_s, options.out_dir.display()));
     Ok(result)
 }
@@ -663,17 +689,23 @@ pub fn markdown(result: &StudyResult, quick: bool) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Accuracy against cost ({} study, {:.0} s)\n",
+        "# Accuracy against cost ({} study{}, {:.0} s)\n",
         if quick { "quick" } else { "full" },
+        if result.points.is_empty() { ", crack part only" } else { "" },
         result.wall_s
     );
-    let _ = writeln!(
-        md,
-        "Errors against the exact solutions of docs/model.md §10; wall time on this machine for the whole \
-         point (setup and solve). ★ marks the Pareto front (no other setting of the same problem is \
-         both faster and more accurate); ✗ marks a setting whose solves did not all converge.\n"
-    );
-    for problem in [Problem::Humidity, Problem::Stress, Problem::Tide] {
+    if !result.points.is_empty() {
+        let _ = writeln!(
+            md,
+            "Errors against the exact solutions of docs/model.md §10; wall time on this machine for the whole \
+             point (setup and solve). ★ marks the Pareto front (no other setting of the same problem is \
+             both faster and more accurate); ✗ marks a setting whose solves did not all converge.\n"
+        );
+    }
+    // Part 1's sections; none when it did not run (`--cracks-only`).
+    let problems: &[Problem] =
+        if result.points.is_empty() { &[] } else { &[Problem::Humidity, Problem::Stress, Problem::Tide] };
+    for &problem in problems {
         let rows: Vec<&Point> = result.points.iter().filter(|p| p.problem == problem).collect();
         match problem {
             Problem::Humidity => {
