@@ -136,6 +136,32 @@ fn a_bad_crack_part_is_refused_before_the_study_runs() {
     }
 }
 
+/// `--cracks-only` writes only the crack table and the report, so into a folder that holds an
+/// earlier full study's sweep it is refused, even with `--force`, before anything runs: the old
+/// study.csv and study.png would otherwise sit beside a study.md that no longer describes them.
+#[test]
+fn the_crack_part_alone_does_not_leave_an_older_sweep_beside_its_report() {
+    let dir = tempfile::tempdir().unwrap();
+    for stale in ["study.csv", "study.png"] {
+        std::fs::write(dir.path().join(stale), "an earlier study's sweep").unwrap();
+        for force in [false, true] {
+            let mut cmd = common::workbench();
+            cmd.args(["study", "--quick", "--cracks-only", "--crack-dx", "2", "--seeds", "1", "--out"]).arg(dir.path());
+            if force {
+                cmd.arg("--force");
+            }
+            let out = cmd.output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(!out.status.success() && err.contains(stale) && err.contains("--out"), "force {force}: {err}");
+            assert!(!err.contains("[cracks]"), "a crack run started before the refusal: {err}");
+            let kept = std::fs::read_to_string(dir.path().join(stale)).unwrap();
+            assert_eq!(kept, "an earlier study's sweep", "{stale} was changed");
+            assert!(!dir.path().join("study.md").exists() && !dir.path().join("cracks.csv").exists());
+        }
+        std::fs::remove_file(dir.path().join(stale)).unwrap();
+    }
+}
+
 /// `--cracks-only --set KEY=VALUE`: the crack part alone, its runs under the override. Each
 /// row of `cracks.csv` is the run a user gets from the preset with the same keys (equilibria
 /// and CG iterations equal, so the override reached the solver), and the override changes it

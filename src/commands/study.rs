@@ -421,20 +421,59 @@ pub struct StudyResult {
     pub wall_s: f64,
 }
 
+/// The study's output files in its directory.
+struct StudyFiles {
+    /// Part 1, the accuracy sweep: its points and their error-against-cost plot.
+    points_csv: PathBuf,
+    plot: PathBuf,
+    /// Part 2, the crack table, and the report of both parts.
+    cracks_csv: PathBuf,
+    markdown: PathBuf,
+}
+
+impl StudyFiles {
+    fn in_dir(dir: &Path) -> Self {
+        StudyFiles {
+            points_csv: dir.join("study.csv"),
+            plot: dir.join("study.png"),
+            cracks_csv: dir.join("cracks.csv"),
+            markdown: dir.join("study.md"),
+        }
+    }
+
+    /// The sweep's files, which `--cracks-only` neither writes nor replaces.
+    fn sweep(&self) -> [&PathBuf; 2] {
+        [&self.points_csv, &self.plot]
+    }
+
+    /// The files a study writes: all four, or with `cracks_only` the crack table and report.
+    fn written(&self, cracks_only: bool) -> Vec<&PathBuf> {
+        let mut files = vec![&self.cracks_csv, &self.markdown];
+        if !cracks_only {
+            files.extend(self.sweep());
+        }
+        files
+    }
+}
+
 /// Runs the study and writes `study.csv`, `cracks.csv`, `study.md` and `study.png` into the
 /// output directory (refusing to replace them without `force`).
 pub fn run(options: &StudyOptions) -> Result<StudyResult> {
     let started = Instant::now();
-    let outputs = ["study.csv", "cracks.csv", "study.md", "study.png"].map(|f| options.out_dir.join(f));
-    // With part 2 alone, study.csv and study.png are neither written nor in the way.
-    let written: Vec<&PathBuf> = outputs
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| !options.cracks_only || matches!(k, 1 | 2))
-        .map(|(_, p)| p)
-        .collect();
+    let files = StudyFiles::in_dir(&options.out_dir);
+    if options.cracks_only {
+        // The sweep's files of an earlier full study would sit beside a study.md that no longer
+        // describes them; --cracks-only does not write them, so it may not replace them either.
+        if let Some(stale) = files.sweep().into_iter().find(|p| p.exists()) {
+            anyhow::bail!(
+                "{} belongs to an earlier full study that --cracks-only would not replace; \
+                 choose another --out or move it away",
+                stale.display()
+            );
+        }
+    }
     if !options.force {
-        if let Some(existing) = written.iter().find(|p| p.exists()) {
+        if let Some(existing) = files.written(options.cracks_only).into_iter().find(|p| p.exists()) {
             anyhow::bail!("{} exists; pass --force to replace the study's outputs", existing.display());
         }
     }
@@ -511,12 +550,12 @@ pub fn run(options: &StudyOptions) -> Result<StudyResult> {
         }
     }
     let result = StudyResult { points, cracks, crack_scene, wall_s: started.elapsed().as_secs_f64() };
-    write_atomically(&outputs[1], cracks_csv(&result.cracks).as_bytes())?;
-    write_atomically(&outputs[2], markdown(&result, options.quick).as_bytes())?;
+    write_atomically(&files.cracks_csv, cracks_csv(&result.cracks).as_bytes())?;
+    write_atomically(&files.markdown, markdown(&result, options.quick).as_bytes())?;
     if !options.cracks_only {
-        write_atomically(&outputs[0], points_csv(&result.points).as_bytes())?;
+        write_atomically(&files.points_csv, points_csv(&result.points).as_bytes())?;
         let (w, h, rgb) = error_plot(&result.points);
-        write_png(&outputs[3], &rgb, w, h)?;
+        write_png(&files.plot, &rgb, w, h)?;
     }
     say(&format!("study: {:.0} s; wrote {}", result.wall_s, options.out_dir.display()));
     Ok(result)
