@@ -108,7 +108,8 @@ enum Command {
         /// options.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Run the crack part alone (writes cracks.csv and study.md only).
+        /// Run the crack part alone (writes cracks.csv and study.md only; refuses a folder that
+        /// holds an earlier full study's study.csv or study.png).
         #[arg(long)]
         cracks_only: bool,
         #[command(flatten)]

@@ -457,7 +457,8 @@ impl StudyFiles {
 }
 
 /// Runs the study and writes `study.csv`, `cracks.csv`, `study.md` and `study.png` into the
-/// output directory (refusing to replace them without `force`).
+/// output directory (refusing to replace them without `force`); with `cracks_only`, only
+/// `cracks.csv` and `study.md`, into a directory without an earlier sweep's files.
 pub fn run(options: &StudyOptions) -> Result<StudyResult> {
     let started = Instant::now();
     let files = StudyFiles::in_dir(&options.out_dir);
