@@ -134,17 +134,37 @@ fn the_seeds_law_in_d1_at_1_mm_stays_in_its_seed_bands() {
     Band { name: "dominant cracks", mean: 16.6667, sd: 1.50555 }.check(m.dominant_cracks.unwrap() as f64);
 }
 
-fn d1_at_1_mm(sets: &[&str]) -> workbench::solver::StepMetrics {
+/// docs/model.md §7.11: with a failure radius of 5 mm the crack fronts farther apart than that
+/// fail in the same round, so D1 needs fewer equilibria than with the default's one front per
+/// round, and its crack metrics stay within the seed bands of the default.
+#[test]
+fn fronts_farther_apart_than_the_failure_radius_fail_together_in_fewer_equilibria() {
+    let scene = d1_run_at_1_mm(&[]).counts().mechanics_solves;
+    let sim = check_crack_band_d1_at_1_mm(&["cracks.failure_radius_mm=5"]);
+    let within = sim.counts().mechanics_solves;
+    println!("equilibria: {scene} one front per round, {within} within 5 mm");
+    // Measured 374 and 325 (−13 %); at 0.5 mm −22 % (README, "Speed").
+    assert!((within as f64) < 0.95 * scene as f64, "{within} equilibria within 5 mm against {scene}");
+}
+
+fn d1_run_at_1_mm(sets: &[&str]) -> Simulation {
     let sets: Vec<&str> = ["geometry.dx_mm=1"].into_iter().chain(sets.iter().copied()).collect();
     let mut sim = Simulation::new(common::config("D1", &sets)).unwrap();
     while sim.step().unwrap().is_some() {}
-    let m = sim.metrics();
-    println!("{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}", m.lattice_axis_share);
-    m
+    println!(
+        "{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}",
+        sim.metrics().lattice_axis_share
+    );
+    sim
 }
 
-fn check_crack_band_d1_at_1_mm(sets: &[&str]) {
-    let m = d1_at_1_mm(sets);
+fn d1_at_1_mm(sets: &[&str]) -> workbench::solver::StepMetrics {
+    d1_run_at_1_mm(sets).metrics()
+}
+
+fn check_crack_band_d1_at_1_mm(sets: &[&str]) -> Simulation {
+    let mut sim = d1_run_at_1_mm(sets);
+    let m = sim.metrics();
     assert_eq!(m.cracked_fraction, Some(0.0), "drying cracks nothing through in D1");
     Band { name: "damaged fraction", mean: 0.0874442, sd: 0.0040989 }.check(m.damaged_fraction.unwrap());
     Band { name: "dissipated energy (J/m)", mean: 0.0403099, sd: 0.00512118 }
@@ -152,4 +172,5 @@ fn check_crack_band_d1_at_1_mm(sets: &[&str]) {
     Band { name: "crack count", mean: 63.5, sd: 10.4451 }.check(m.crack_count.unwrap() as f64);
     Band { name: "crack length (mm)", mean: 563.11, sd: 20.4013 }.check(m.crack_length_mm.unwrap());
     Band { name: "dominant cracks", mean: 11.6667, sd: 3.07679 }.check(m.dominant_cracks.unwrap() as f64);
+    sim
 }

@@ -19,7 +19,7 @@ use crate::solver::ageing::Ageing;
 use crate::solver::creep::BasicCreep;
 use crate::solver::diffusion::{DiffusionError, DiffusionOptions, DiffusivityModel, SurfaceExchange};
 use crate::solver::environment::{Environment, HumidityRecord, Tide};
-use crate::solver::failure::FailureOptions;
+use crate::solver::failure::{FailureOptions, FailureScope};
 use crate::solver::flaws::StrengthScatter;
 use crate::solver::materials::{Materials, PhaseMaterial};
 use crate::solver::mechanics::MechanicsOptions;
@@ -377,7 +377,14 @@ impl Preset {
                 artificial_stress: mech.artificial_stress,
                 artificial_stress_exponent: mech.artificial_stress_exponent as i32,
             },
-            failure: FailureOptions { band: s.cracks.failure_band, max_rounds: s.cracks.max_rounds as usize },
+            failure: FailureOptions {
+                band: s.cracks.failure_band,
+                max_rounds: s.cracks.max_rounds as usize,
+                scope: match s.cracks.failure_radius_mm {
+                    None => FailureScope::Scene,
+                    Some(mm) => FailureScope::Within { radius_m: mm * 1e-3 },
+                },
+            },
             fracture: FractureConfig {
                 model: s.cracks.model,
                 teeth: s.cracks.teeth as usize,

@@ -509,6 +509,10 @@ pub struct Cracks {
     /// (docs/model.md §7.10): 1, the teeth of the cubic spacing only.
     pub max_tooth_drop: f64,
     pub failure_band: f64,
+    /// The band is taken about the most critical over-stressed particle within this distance
+    /// (mm; docs/model.md §7): unset, the whole scene.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure_radius_mm: Option<f64>,
     pub max_rounds: u64,
     pub adjacency_mm: f64,
     pub min_length_mm: f64,
@@ -533,6 +537,10 @@ impl Default for Cracks {
             softening: Softening::Linear,
             max_tooth_drop: crate::solver::fracture::NO_DROP_CAP,
             failure_band: 0.05,
+            // One front per round, as sequentially linear analysis has it (Rots & Invernizzi
+            // 2004); a radius is faster and moves D1's metrics within the seeds' spread
+            // (README, "Speed").
+            failure_radius_mm: None,
             max_rounds: 2_000,
             // The direct and diagonal neighbours of the seed's 0.5 mm lattice (1.5 spacings),
             // so that every scene at 0.5 mm and coarser counts its cracks as before; a finer

@@ -1204,7 +1204,9 @@ impl Simulation {
                     // 28-day ones, so the stress is measured against them scaled.
                     principal.iter_mut().for_each(|p| *p /= strength_factor);
                 }
-                let mut failing = failure::select(&principal, m.intact(), &self.strength_pa, &self.config.failure);
+                let positions = (&self.particles.x[..], &self.particles.y[..]);
+                let mut failing =
+                    failure::select(&principal, m.intact(), &self.strength_pa, positions, &self.config.failure);
                 // A softening particle that the cracks around it have cut off (it has no
                 // gradient left) can carry nothing more: it has cracked through.
                 let fracture = self.fracture.as_ref().expect("cracking builds the fracture state");
