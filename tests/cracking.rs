@@ -151,20 +151,23 @@ fn d1_run_at_1_mm(sets: &[&str]) -> Simulation {
     let sets: Vec<&str> = ["geometry.dx_mm=1"].into_iter().chain(sets.iter().copied()).collect();
     let mut sim = Simulation::new(common::config("D1", &sets)).unwrap();
     while sim.step().unwrap().is_some() {}
-    println!(
-        "{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}",
-        sim.metrics().lattice_axis_share
-    );
     sim
 }
 
+/// The final metrics of a finished run (analysed once), their lattice-axis share printed.
+fn final_metrics(sim: &mut Simulation, sets: &[&str]) -> workbench::solver::StepMetrics {
+    let m = sim.metrics();
+    println!("{sets:?}: share of the interior mortar skeleton on the lattice's axes {:?}", m.lattice_axis_share);
+    m
+}
+
 fn d1_at_1_mm(sets: &[&str]) -> workbench::solver::StepMetrics {
-    d1_run_at_1_mm(sets).metrics()
+    final_metrics(&mut d1_run_at_1_mm(sets), sets)
 }
 
 fn check_crack_band_d1_at_1_mm(sets: &[&str]) -> Simulation {
     let mut sim = d1_run_at_1_mm(sets);
-    let m = sim.metrics();
+    let m = final_metrics(&mut sim, sets);
     assert_eq!(m.cracked_fraction, Some(0.0), "drying cracks nothing through in D1");
     Band { name: "damaged fraction", mean: 0.0874442, sd: 0.0040989 }.check(m.damaged_fraction.unwrap());
     Band { name: "dissipated energy (J/m)", mean: 0.0403099, sd: 0.00512118 }

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use super::cracks::CrackAnalysis;
-use super::geometry::ParticleSet;
+use super::geometry::{neighbourhoods, ParticleSet};
 use super::meso::Phase;
 
 /// Radius of the skeleton neighbourhood whose principal axis gives the crack's local direction
@@ -89,33 +89,6 @@ fn principal_axis(points: &[[f64; 2]]) -> Option<(f64, f64)> {
     let spread = (0.25 * (cxx - cyy).powi(2) + cxy * cxy).sqrt();
     let angle = (0.5 * (2.0 * cxy).atan2(cxx - cyy)).rem_euclid(std::f64::consts::PI);
     Some((angle, (0.5 * trace + spread) / trace))
-}
-
-/// For each point, the indices of the points within `radius` (itself included).
-fn neighbourhoods(points: &[[f64; 2]], radius: f64) -> Vec<Vec<usize>> {
-    let cell = |p: &[f64; 2]| ((p[0] / radius).floor() as i64, (p[1] / radius).floor() as i64);
-    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (k, p) in points.iter().enumerate() {
-        grid.entry(cell(p)).or_default().push(k);
-    }
-    points
-        .iter()
-        .map(|p| {
-            let (cx, cy) = cell(p);
-            let mut near = Vec::new();
-            for gy in cy - 1..=cy + 1 {
-                for gx in cx - 1..=cx + 1 {
-                    for &q in grid.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
-                        let d = [points[q][0] - p[0], points[q][1] - p[1]];
-                        if d[0] * d[0] + d[1] * d[1] <= radius * radius {
-                            near.push(q);
-                        }
-                    }
-                }
-            }
-            near
-        })
-        .collect()
 }
 
 /// The shape of the counted cracks of `analysis`. `displacement` and `shrinkage` (the free

@@ -3,9 +3,9 @@
 //! the 3D one in generalised plane strain, §6.1). Aggregates never fail, and
 //! failure is irreversible.
 
-use std::collections::HashMap;
-
 use rayon::prelude::*;
+
+use super::geometry::neighbourhoods;
 
 /// Which particles a candidate's stress ratio is compared with (docs/model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,33 +60,12 @@ pub fn select(
             ratios.into_iter().filter(|&(_, r)| keep(r, top)).map(|(i, _)| i).collect()
         }
         FailureScope::Within { radius_m } => {
-            // Candidates binned in cells one radius wide: a candidate's neighbours within the
-            // radius lie in its own cell and the eight around it.
-            let cell = |i: usize| [(x[i] / radius_m).floor() as i64, (y[i] / radius_m).floor() as i64];
-            let mut cells: HashMap<[i64; 2], Vec<usize>> = HashMap::new();
-            for (k, &(i, _)) in ratios.iter().enumerate() {
-                cells.entry(cell(i)).or_default().push(k);
-            }
-            let r2 = radius_m * radius_m;
-            ratios
-                .par_iter()
-                .filter(|&&(i, ratio)| {
-                    let [cx, cy] = cell(i);
-                    let mut top = ratio;
-                    for nx in cx - 1..=cx + 1 {
-                        for ny in cy - 1..=cy + 1 {
-                            for &k in cells.get(&[nx, ny]).map_or(&[][..], |v| &v[..]) {
-                                let (j, rj) = ratios[k];
-                                let d = [x[i] - x[j], y[i] - y[j]];
-                                if d[0] * d[0] + d[1] * d[1] <= r2 {
-                                    top = top.max(rj);
-                                }
-                            }
-                        }
-                    }
-                    keep(ratio, top)
-                })
-                .map(|&(i, _)| i)
+            let points: Vec<[f64; 2]> = ratios.iter().map(|&(i, _)| [x[i], y[i]]).collect();
+            neighbourhoods(&points, radius_m)
+                .iter()
+                .zip(&ratios)
+                .filter(|&(near, &(_, ratio))| keep(ratio, near.iter().map(|&k| ratios[k].1).fold(ratio, f64::max)))
+                .map(|(_, &(i, _))| i)
                 .collect()
         }
     }

@@ -7,6 +7,36 @@
 //! `geometry.lattice_angle_deg` (docs/model.md §1): the disk and the aggregates stay where they
 //! are, the lattice's axes make the angle θ with x and y.
 
+use std::collections::HashMap;
+
+/// For each point, the indices of the points within `radius` (itself included), found through
+/// cells one radius wide: a point's neighbours lie in its own cell and the eight around it.
+pub(crate) fn neighbourhoods(points: &[[f64; 2]], radius: f64) -> Vec<Vec<usize>> {
+    let cell = |p: &[f64; 2]| ((p[0] / radius).floor() as i64, (p[1] / radius).floor() as i64);
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for (k, p) in points.iter().enumerate() {
+        grid.entry(cell(p)).or_default().push(k);
+    }
+    points
+        .iter()
+        .map(|p| {
+            let (cx, cy) = cell(p);
+            let mut near = Vec::new();
+            for gy in cy - 1..=cy + 1 {
+                for gx in cx - 1..=cx + 1 {
+                    for &q in grid.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
+                        let d = [points[q][0] - p[0], points[q][1] - p[1]];
+                        if d[0] * d[0] + d[1] * d[1] <= radius * radius {
+                            near.push(q);
+                        }
+                    }
+                }
+            }
+            near
+        })
+        .collect()
+}
+
 /// The orientation of the particle lattice in the scene: its axes turned by θ from x and y.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LatticeFrame {
