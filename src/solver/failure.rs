@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use super::geometry::neighbourhoods;
+use super::geometry::CellGrid;
 
 /// Which particles a candidate's stress ratio is compared with (docs/model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,12 +60,14 @@ pub fn select(
             ratios.into_iter().filter(|&(_, r)| keep(r, top)).map(|(i, _)| i).collect()
         }
         FailureScope::Within { radius_m } => {
+            // Each candidate's top is folded over its neighbours as they are found: no list of
+            // them is kept (a radius wider than the scene makes every candidate each one's).
             let points: Vec<[f64; 2]> = ratios.iter().map(|&(i, _)| [x[i], y[i]]).collect();
-            neighbourhoods(&points, radius_m)
-                .iter()
-                .zip(&ratios)
-                .filter(|&(near, &(_, ratio))| keep(ratio, near.iter().map(|&k| ratios[k].1).fold(ratio, f64::max)))
-                .map(|(_, &(i, _))| i)
+            let grid = CellGrid::new(&points, radius_m);
+            (0..ratios.len())
+                .into_par_iter()
+                .filter(|&k| keep(ratios[k].1, grid.near(k).map(|q| ratios[q].1).fold(ratios[k].1, f64::max)))
+                .map(|k| ratios[k].0)
                 .collect()
         }
     }

@@ -9,32 +9,45 @@
 
 use std::collections::HashMap;
 
-/// For each point, the indices of the points within `radius` (itself included), found through
-/// cells one radius wide: a point's neighbours lie in its own cell and the eight around it.
-pub(crate) fn neighbourhoods(points: &[[f64; 2]], radius: f64) -> Vec<Vec<usize>> {
-    let cell = |p: &[f64; 2]| ((p[0] / radius).floor() as i64, (p[1] / radius).floor() as i64);
-    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (k, p) in points.iter().enumerate() {
-        grid.entry(cell(p)).or_default().push(k);
+/// Points binned in cells one radius wide: a point's neighbours within the radius lie in its
+/// own cell and the eight around it.
+pub(crate) struct CellGrid<'a> {
+    points: &'a [[f64; 2]],
+    radius: f64,
+    cells: HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl<'a> CellGrid<'a> {
+    pub(crate) fn new(points: &'a [[f64; 2]], radius: f64) -> Self {
+        let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        for (k, p) in points.iter().enumerate() {
+            cells.entry(Self::cell(p, radius)).or_default().push(k);
+        }
+        CellGrid { points, radius, cells }
     }
-    points
-        .iter()
-        .map(|p| {
-            let (cx, cy) = cell(p);
-            let mut near = Vec::new();
-            for gy in cy - 1..=cy + 1 {
-                for gx in cx - 1..=cx + 1 {
-                    for &q in grid.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
-                        let d = [points[q][0] - p[0], points[q][1] - p[1]];
-                        if d[0] * d[0] + d[1] * d[1] <= radius * radius {
-                            near.push(q);
-                        }
-                    }
-                }
-            }
-            near
-        })
-        .collect()
+
+    fn cell(p: &[f64; 2], radius: f64) -> (i64, i64) {
+        ((p[0] / radius).floor() as i64, (p[1] / radius).floor() as i64)
+    }
+
+    /// The indices of the points within the radius of point k (k itself included).
+    pub(crate) fn near(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
+        let p = self.points[k];
+        let (cx, cy) = Self::cell(&p, self.radius);
+        (cy - 1..=cy + 1)
+            .flat_map(move |gy| (cx - 1..=cx + 1).map(move |gx| (gx, gy)))
+            .flat_map(move |c| self.cells.get(&c).map_or(&[][..], |v| &v[..]).iter().copied())
+            .filter(move |&q| {
+                let d = [self.points[q][0] - p[0], self.points[q][1] - p[1]];
+                d[0] * d[0] + d[1] * d[1] <= self.radius * self.radius
+            })
+    }
+}
+
+/// For each point, the indices of the points within `radius` (itself included).
+pub(crate) fn neighbourhoods(points: &[[f64; 2]], radius: f64) -> Vec<Vec<usize>> {
+    let grid = CellGrid::new(points, radius);
+    (0..points.len()).map(|k| grid.near(k).collect()).collect()
 }
 
 /// The orientation of the particle lattice in the scene: its axes turned by θ from x and y.
