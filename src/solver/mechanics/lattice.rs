@@ -35,6 +35,12 @@ pub(super) struct LatticeStencil {
     pub(super) rows: Vec<Row>,
     /// Per stencil entry: the lattice offset (x, y) of the neighbour.
     pub(super) offset: Vec<[isize; 2]>,
+    /// Per stencil entry: where a per-pair table holds its pair's value (see
+    /// [`LatticeStencil::scatter_pair_values`]).
+    slot: Vec<PairSlot>,
+    /// The forward entries (offset (x, y) with (y, x) > (0, 0)), half of the stencil: a
+    /// per-pair table keeps one component per forward entry.
+    forward: usize,
     /// Per stencil entry, rounded to f32 as the per-pair arrays are: V ∇W, x_ij, W / r².
     pub(super) grad: Vec<[f64; 2]>,
     pub(super) sep: Vec<[f64; 2]>,
@@ -45,6 +51,15 @@ pub(super) struct LatticeStencil {
     entry_of_pair: Vec<Option<u32>>,
     /// Whether this CPU runs the sweeps in 256-bit vectors.
     wide: bool,
+}
+
+/// Where a symmetric per-pair value of a stencil entry lies in a table of the forward entries:
+/// for a forward entry, its own component at the cell; for a reverse one, the component of the
+/// forward entry of opposite offset at the neighbour's cell (the pair seen from its other end).
+#[derive(Clone, Copy, Debug)]
+struct PairSlot {
+    component: usize,
+    shift: [isize; 2],
 }
 
 /// A stencil entry in exact (f64) geometry.
@@ -170,6 +185,19 @@ impl LatticeStencil {
             }
         }
         let offset: Vec<[isize; 2]> = exact.iter().map(|e| [e.offset[0] as isize, e.offset[1] as isize]).collect();
+        let is_forward = |o: &[isize; 2]| (o[1], o[0]) > (0, 0);
+        let mut component_of = HashMap::new();
+        for o in offset.iter().filter(|o| is_forward(o)) {
+            let c = component_of.len();
+            component_of.insert(*o, c);
+        }
+        let slot: Vec<PairSlot> = offset
+            .iter()
+            .map(|o| match is_forward(o) {
+                true => Some(PairSlot { component: component_of[o], shift: [0, 0] }),
+                false => component_of.get(&[-o[0], -o[1]]).map(|&c| PairSlot { component: c, shift: *o }),
+            })
+            .collect::<Option<_>>()?;
         // Every particle within the stencil of another must be one of its listed neighbours
         // (else the lists were not the full support): count the occupied stencil cells.
         let occupied = |c: u32, o: &[isize; 2]| {
@@ -187,6 +215,8 @@ impl LatticeStencil {
             width,
             rows,
             offset,
+            forward: component_of.len(),
+            slot,
             grad: exact.iter().map(|e| [f(e.grad[0]), f(e.grad[1])]).collect(),
             sep: exact.iter().map(|e| [f(e.sep[0]), f(e.sep[1])]).collect(),
             w: exact.iter().map(|e| f(e.w / (e.sep[0] * e.sep[0] + e.sep[1] * e.sep[1]))).collect(),
@@ -218,21 +248,27 @@ impl LatticeStencil {
 }
 
 impl LatticeStencil {
-    /// Writes `values` (one per pair of `topo`) into the per-cell, per-entry table `table`
-    /// (row-blocked with one component per stencil entry, allocated at first use) for the
-    /// particles marked in `rows`. Pairs the stencil leaves out are skipped; entries towards
-    /// empty cells stay 0.
+    /// Writes `values` (one per pair of `topo`, the same from either end, as the crack band's
+    /// η is) into the per-cell table `table` (row-blocked with one component per forward
+    /// stencil entry, allocated at first use) for the particles marked in `rows`: each pair is
+    /// kept once, at the cell it starts from forward, so the table is half the stencil's size
+    /// (it is read twice in every CG iteration, and at 0.5 mm its full form was 6.7 MB, the
+    /// largest of the operator's streams). Pairs the stencil leaves out are skipped; entries
+    /// towards empty cells stay 0.
     pub(super) fn scatter_pair_values(&self, topo: &Topology, values: &[f64], rows: &[bool], table: &mut Vec<f64>) {
-        let entries = self.offset.len();
         if table.is_empty() {
-            *table = vec![0.0; entries * self.cells];
+            *table = vec![0.0; self.forward * self.cells];
         }
         for (i, _) in rows.iter().enumerate().filter(|(_, &on)| on) {
             let cell = self.cell_of[i] as usize;
             let (r, x) = (cell / self.width, cell % self.width);
             for p in topo.offsets[i]..topo.offsets[i + 1] {
-                if let Some(e) = self.entry_of_pair[p] {
-                    table[(r * entries + e as usize) * self.width + x] = values[p];
+                // A reverse entry is its neighbour's forward one, which the neighbour writes
+                // (a touched particle's changed pairs have both ends touched).
+                if let Some(PairSlot { component, shift: [0, 0] }) =
+                    self.entry_of_pair[p].map(|e| self.slot[e as usize])
+                {
+                    table[(r * self.forward + component) * self.width + x] = values[p];
                 }
             }
         }
@@ -244,7 +280,7 @@ impl LatticeStencil {
 pub(super) enum PairFactors<'a> {
     /// The neighbour cell's mask (the seed's rule: intact or failed).
     Mask(&'a [f64]),
-    /// One factor per cell and stencil entry (the crack band's η, see
+    /// One factor per cell and forward stencil entry (the crack band's η, see
     /// [`LatticeStencil::scatter_pair_values`]).
     PerEntry(&'a [f64]),
 }
@@ -256,7 +292,10 @@ impl PairFactors<'_> {
         let l = st.rows[r].count;
         match *self {
             PairFactors::Mask(mask) => &mask[at(st, 1, r, 0, st.offset[s])..][..l],
-            PairFactors::PerEntry(table) => &table[at(st, st.offset.len(), r, s, [0, 0])..][..l],
+            PairFactors::PerEntry(table) => {
+                let PairSlot { component, shift } = st.slot[s];
+                &table[at(st, st.forward, r, component, shift)..][..l]
+            }
         }
     }
 }
