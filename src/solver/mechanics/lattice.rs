@@ -8,7 +8,9 @@
 //! a padded grid of cells, where the neighbour at offset s of cell c is cell c + offset[s] and
 //! a per-cell mask (1 for an intact particle, 0 for a failed particle or an empty cell) says
 //! whether the pair carries anything. The per-cell fields the neighbour loops read stay in
-//! cache as the loops walk the grid row by row.
+//! cache as the loops walk the grid row by row. Under the crack band a pair carries a factor η
+//! instead, kept once per pair (η_ij = η_ji) in a table of the forward offsets (docs/model.md
+//! §7.2).
 //!
 //! The per-pair arrays stay: the correction matrices, the preconditioner and the seed's
 //! dynamic relaxation are built from them, and they are the reference the tests compare the

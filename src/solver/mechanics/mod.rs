@@ -1087,6 +1087,81 @@ mod tests {
         }
     }
 
+    /// The lattice operator's rows are split between threads as rayon chooses: its forces are
+    /// the same to the bit on 1, 2 and 5 threads, intact and damaged (README: the same preset
+    /// gives the same numbers on every machine).
+    #[test]
+    fn the_lattice_operator_gives_the_same_forces_on_any_number_of_threads() {
+        let mut m = disk(0.5e-3, 1.3);
+        m.set_pair_rule(PairRule::Visibility);
+        let n = m.len();
+        let humidity: Vec<f64> = (0..n).map(|i| 1.0 - 0.3 * (i as f64 * 0.01).sin().abs()).collect();
+        m.set_humidity(&humidity, 1.0);
+        let u: Vec<[f64; 2]> =
+            (0..n).map(|i| [1e-6 * (i as f64 * 0.37).sin(), 1e-6 * (i as f64 * 0.91).cos()]).collect();
+        for stage in 0..2 {
+            if stage == 1 {
+                let changes: Vec<(usize, f64)> =
+                    (0..n).filter(|&i| i % 13 == 0).map(|i| (i, 0.1 * (i % 7) as f64)).collect();
+                m.set_stiffness(&changes);
+            }
+            m.set_lattice_operator(true);
+            assert!(m.lattice_operator());
+            let forces: Vec<Vec<[f64; 2]>> = [1, 2, 5]
+                .iter()
+                .map(|&threads| {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+                    let mut out = vec![[0.0; 2]; n];
+                    pool.install(|| m.model.tl.apply(&m.model.topo, &m.model.mat, &u, Terms::WithShrinkage, &mut out));
+                    out
+                })
+                .collect();
+            assert!(forces[0].iter().any(|f| f[0] != 0.0));
+            for f in &forces[1..] {
+                let same = f.iter().zip(&forces[0]).all(|(a, b)| a.map(f64::to_bits) == b.map(f64::to_bits));
+                assert!(same, "stage {stage}");
+            }
+        }
+    }
+
+    /// The lattice form keeps one η per pair, at the end it starts from forward, and reads it
+    /// from the other end too ([`lattice::LatticeStencil::scatter_pair_values`]): that rests on
+    /// the visibility rule giving a pair the same factor, to the bit, from either end, on the
+    /// aligned and the turned lattice.
+    #[test]
+    fn a_pairs_factor_is_the_same_from_either_end() {
+        for angle_deg in [0.0f64, 30.0] {
+            let dx = 0.5e-3;
+            let frame = LatticeFrame::turned(angle_deg.to_radians());
+            let particles = ParticleSet::turned_lattice_disk(0.01, dx, 0.0, frame);
+            let kernel = Kernel::new(KernelKind::WendlandC2, 1.3 * dx);
+            let neighbours = NeighbourList::build(&particles.x, &particles.y, kernel.support());
+            let phases = vec![Phase::Mortar; particles.n_real];
+            let m = Mechanics::new(&particles, &neighbours, &kernel, &of_phases(&phases), 2e-4, options());
+            let topo = &m.model.topo;
+            let visibility = Visibility::new(topo);
+            // Stiffness factors that differ between neighbours, some cracked through.
+            let s: Vec<f64> = (0..topo.n)
+                .map(|i| if i % 11 == 0 { 0.0 } else { 0.3 + 0.7 * (i as f64 * 0.61).sin().abs() })
+                .collect();
+            let intact = vec![1.0; topo.n];
+            let (mut pairs, mut weakened) = (0, 0);
+            for i in 0..topo.n {
+                for p in topo.offsets[i]..topo.offsets[i + 1] {
+                    let j = topo.nbrs[p] as usize;
+                    let q = (topo.offsets[j]..topo.offsets[j + 1])
+                        .find(|&q| topo.nbrs[q] as usize == i)
+                        .expect("pairs are mutual");
+                    let (forward, back) = (visibility.factor(p, i, j, &s), visibility.factor(q, j, i, &s));
+                    assert_eq!(forward.to_bits(), back.to_bits(), "lattice at {angle_deg}°: pair {i}-{j}");
+                    pairs += 1;
+                    weakened += usize::from(forward > 0.0 && forward < visibility.factor(p, i, j, &intact));
+                }
+            }
+            assert!(pairs > 20_000 && weakened > pairs / 4, "{pairs} pairs, {weakened} partly weakened");
+        }
+    }
+
     /// Two phases bonded along x = 0 (aggregate, 72 GPa, left; mortar, 28 GPa, right) under a
     /// displacement linear on each side, u_x = ε_side x, u_y = ε_y y: the strain jumps at the
     /// interface. Read from its own side, every particle's stress is exact; read over the whole

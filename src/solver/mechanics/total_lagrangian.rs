@@ -130,9 +130,10 @@ struct Grid {
     mask: Vec<f64>,
     /// Per cell: the hourglass factor c_i (0 when inactive or empty).
     c_hg: Vec<f64>,
-    /// Per cell and stencil entry (row-blocked, one component per entry): the factor η of the
-    /// pair from the cell's particle to its neighbour at that offset under the crack band's
-    /// visibility rule (0 for an empty neighbour cell); empty until that rule is set.
+    /// Per cell and forward stencil entry (row-blocked, one component per forward entry, see
+    /// [`LatticeStencil::scatter_pair_values`]): the factor η of the pair from the cell's
+    /// particle to its neighbour at that offset under the crack band's visibility rule (0 for
+    /// an empty neighbour cell); empty until that rule is set.
     pair_factor: Vec<f64>,
     /// Reused per-cell buffers of the displacement (2 components) and of pass 1's H and T L
     /// (8 components); empty cells stay 0.
