@@ -187,17 +187,19 @@ impl LatticeStencil {
             }
         }
         let offset: Vec<[isize; 2]> = exact.iter().map(|e| [e.offset[0] as isize, e.offset[1] as isize]).collect();
+        // A per-pair table's components are the forward entries in stencil order; a reverse
+        // entry reads the component of its opposite offset at the neighbour's cell.
         let is_forward = |o: &[isize; 2]| (o[1], o[0]) > (0, 0);
-        let mut component_of = HashMap::new();
-        for o in offset.iter().filter(|o| is_forward(o)) {
-            let c = component_of.len();
-            component_of.insert(*o, c);
-        }
+        let forward: Vec<[isize; 2]> = offset.iter().copied().filter(is_forward).collect();
+        let component_of = |o: [isize; 2]| forward.iter().position(|f| *f == o);
         let slot: Vec<PairSlot> = offset
             .iter()
-            .map(|o| match is_forward(o) {
-                true => Some(PairSlot { component: component_of[o], shift: [0, 0] }),
-                false => component_of.get(&[-o[0], -o[1]]).map(|&c| PairSlot { component: c, shift: *o }),
+            .map(|&o| {
+                if is_forward(&o) {
+                    component_of(o).map(|c| PairSlot { component: c, shift: [0, 0] })
+                } else {
+                    component_of([-o[0], -o[1]]).map(|c| PairSlot { component: c, shift: o })
+                }
             })
             .collect::<Option<_>>()?;
         // Every particle within the stencil of another must be one of its listed neighbours
@@ -217,7 +219,7 @@ impl LatticeStencil {
             width,
             rows,
             offset,
-            forward: component_of.len(),
+            forward: forward.len(),
             slot,
             grad: exact.iter().map(|e| [f(e.grad[0]), f(e.grad[1])]).collect(),
             sep: exact.iter().map(|e| [f(e.sep[0]), f(e.sep[1])]).collect(),
