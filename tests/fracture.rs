@@ -108,6 +108,77 @@ fn a_capped_saw_tooth_keeps_the_strip_at_its_strength_and_energy() {
     check_strip(&[1.0, 0.5, 0.25].map(|dx| run_strip(dx, &["cracks.max_tooth_drop=0.5"])));
 }
 
+/// docs/model.md §7.12: with the band's damage shared by cells 2 mm apart, a particle of the
+/// 1 mm lattice is in the cell of the same centre on the 0.5 mm one (the cells are drawn in mm,
+/// not on the lattice); on the strip every cell's particles keep one stiffness factor at every
+/// step, the first crack comes at the strength and the strip cracks through. The cells' band
+/// is as wide as the cell across its crack, which a crack's path through a random tessellation
+/// only approximates: measured −0.9 % and −16.4 % of G_f·W at 1 and 0.5 mm, held within 20 %.
+#[test]
+fn band_cells_share_their_damage_and_are_the_same_at_every_dx() {
+    let centres = |dx: &str| {
+        let config = common::config("D1", &[&format!("geometry.dx_mm={dx}"), "cracks.band_cell_mm=2"]);
+        let sim = Simulation::new(config).unwrap();
+        let p = sim.particles();
+        let at: Vec<([i64; 2], Option<[f64; 2]>)> = sim
+            .band_cell_centres()
+            .unwrap()
+            .into_iter()
+            .enumerate()
+            .map(|(i, c)| ([(p.x[i] * 1e4).round() as i64, (p.y[i] * 1e4).round() as i64], c))
+            .collect();
+        at
+    };
+    let fine: std::collections::HashMap<[i64; 2], Option<[f64; 2]>> = centres("0.5").into_iter().collect();
+    let coarse = centres("1");
+    let shared = coarse.iter().filter(|(key, c)| c.is_some() && fine.get(key).is_some_and(|f| f.is_some())).count();
+    assert!(shared > 4_000, "{shared} breakable particles on both lattices");
+    for (key, c) in &coarse {
+        if let (Some(c), Some(Some(f))) = (c, fine.get(key)) {
+            assert_eq!(c, f, "the particle at {key:?} (0.1 mm) changes its cell's centre with dx");
+        }
+    }
+    for dx_mm in [1.0, 0.5] {
+        let sets = [format!("geometry.dx_mm={dx_mm}"), "cracks.band_cell_mm=2".to_string()];
+        let config = common::config("strip", &sets.iter().map(String::as_str).collect::<Vec<_>>());
+        let strength = config.materials.mortar.tensile_strength_pa.unwrap();
+        let workbench::solver::Shape::Strip(strip) = config.shape else { panic!("the strip preset is a strip") };
+        let gf_w = config.materials.mortar.fracture_energy_n_per_m * strip.width_m;
+        let weak = strip.weak_strength_ratio;
+        let mut sim = Simulation::new(config).unwrap();
+        let cell_of = sim.band_cell_centres().unwrap();
+        let mut first_crack_pa = None;
+        while let Some(report) = sim.step().unwrap() {
+            if first_crack_pa.is_none() && report.fracture.events > 0 {
+                first_crack_pa = report.fracture.first_round_peak_pa;
+            }
+            let s = sim.mechanics().unwrap().stiffness();
+            let mut factor: std::collections::HashMap<[u64; 2], f64> = std::collections::HashMap::new();
+            for (i, c) in cell_of.iter().enumerate() {
+                let Some(c) = c else { continue };
+                // A particle the cracks have cut off cracks through alone (§7.1).
+                if s[i] == 0.0 {
+                    continue;
+                }
+                let f = *factor.entry([c[0].to_bits(), c[1].to_bits()]).or_insert(s[i]);
+                assert_eq!(f, s[i], "dx {dx_mm}: a cell's particles at different stiffness factors");
+            }
+        }
+        let first = first_crack_pa.expect("the strip cracks") / strength;
+        let energy = sim.dissipated_energy_j_per_m().unwrap() / gf_w - 1.0;
+        let cracked = sim.damage().unwrap().iter().filter(|&&d| d == 1.0).count();
+        println!(
+            "band cells, dx {dx_mm} mm: first crack at {first:.4} f_t, energy {:+.2} % of G_f·W, {cracked} cracked",
+            100.0 * energy
+        );
+        // The cell's mean stress is the uniform one: the first crack within 2 % of the weak zone's
+        // strength (the cell's mean over its particles' strengths lies between it and f_t).
+        assert!(first > weak * 0.98 && first < 1.02, "dx {dx_mm}: first crack at {first:.4} f_t");
+        assert!(energy.abs() < 0.2, "dx {dx_mm}: energy {:+.2} % off G_f·W", 100.0 * energy);
+        assert!(cracked > 0, "dx {dx_mm}: nothing cracked through");
+    }
+}
+
 /// The strip's checks at each dx (first crack, energy, stress left) and across them (the
 /// softening branch).
 fn check_strip(runs: &[StripRun]) {

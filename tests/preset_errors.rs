@@ -212,6 +212,17 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
         "{err}"
     );
     assert!(load_with(&["cracks.min_opening_um=0.5"]).is_ok());
+    // The band's cells (docs/model.md §7.12): a width in (0, 20] mm, under the crack band only.
+    for bad in ["cracks.band_cell_mm=0", "cracks.band_cell_mm=25"] {
+        let err = load_with(&[bad]).unwrap_err();
+        assert!(err.to_string().contains("cracks.band_cell_mm") && err.to_string().contains("0 < value ≤ 20"), "{err}");
+    }
+    assert!(load_with(&["cracks.band_cell_mm=2"]).is_ok());
+    let err = load_with(&["cracks.model=\"strength\"", "cracks.band_cell_mm=2"]).unwrap_err();
+    assert!(
+        err.to_string().contains("cracks.band_cell_mm") && err.to_string().contains("allowed with it: unset"),
+        "{err}"
+    );
     // The ring's sliding core is a term of the CG's operator; its name is one of two.
     let ring = |sets: &[&str]| load_preset_with("ring", sets);
     let err = ring(&[

@@ -173,6 +173,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.max_tooth_drop", real(0.0, 1.0, true, false), "the largest share of its stress a particle of the crack band loses in one tooth's drop before its last (1: the cubic spacing's teeth only; docs/model.md §7.10)"),
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     optional("cracks.failure_radius_mm", real(0.0, 1.0e4, true, false), "the band is taken about the most critical over-stressed particle within this distance, so fronts farther apart fail in the same round (mm; unset: the whole scene; docs/model.md §7)"),
+    optional("cracks.band_cell_mm", real(0.0, 20.0, true, false), "the crack band's damage is shared by the cells of a random tessellation whose centres are at least this far apart, the band as wide as its cell (mm; unset: one particle; docs/model.md §7.12)"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.adjacency_mm", real(0.0, 100.0, true, false), "damaged particles closer than this belong to one crack (mm; never less than the lattice's diagonal neighbours, 1.5 dx)"),
     key("cracks.min_opening_um", real(0.0, 1000.0, false, false), "under the crack band a damaged particle belongs to a crack from this opening (µm; 0: every damaged particle)"),

@@ -390,6 +390,7 @@ impl Preset {
                 teeth: s.cracks.teeth as usize,
                 softening: s.cracks.softening,
                 max_tooth_drop: s.cracks.max_tooth_drop,
+                band_cell_m: s.cracks.band_cell_mm.map(|mm| M_PER_MM * mm),
                 scatter: StrengthScatter {
                     cov: s.cracks.strength_cov,
                     correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,

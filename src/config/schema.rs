@@ -513,6 +513,10 @@ pub struct Cracks {
     /// (mm; docs/model.md §7): unset, the whole scene.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure_radius_mm: Option<f64>,
+    /// The crack band's damage is shared by cells of a random tessellation whose centres are
+    /// at least this far apart (mm; docs/model.md §7.12): unset, every particle is its own band.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_cell_mm: Option<f64>,
     pub max_rounds: u64,
     pub adjacency_mm: f64,
     pub min_length_mm: f64,
@@ -541,6 +545,8 @@ impl Default for Cracks {
             // 2004); a radius is faster and moves D1's metrics within the seeds' spread
             // (README, "Speed").
             failure_radius_mm: None,
+            // One particle a band, the crack band of Bažant & Oh on the particle lattice.
+            band_cell_mm: None,
             max_rounds: 2_000,
             // The direct and diagonal neighbours of the seed's 0.5 mm lattice (1.5 spacings),
             // so that every scene at 0.5 mm and coarser counts its cracks as before; a finer

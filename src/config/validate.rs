@@ -221,6 +221,15 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
             ),
         );
     }
+    if let (CrackModel::Strength, Some(mm)) = (scene.cracks.model, scene.cracks.band_cell_mm) {
+        return invalid(
+            "cracks.band_cell_mm",
+            format!(
+                "= {} shares the crack band's damage over cells; the seed's law (cracks.model = \"strength\") has no band (allowed with it: unset)",
+                number(mm)
+            ),
+        );
+    }
     if scene.cracks.model == CrackModel::Strength && scene.cracks.max_tooth_drop != NO_DROP_CAP {
         return invalid(
             "cracks.max_tooth_drop",

@@ -102,8 +102,9 @@ pub struct SawTooth {
 pub enum SawToothError {
     /// The band is wider than 2 E G_f / f_t²: the softening branch would snap back.
     #[error(
-        "the crack band (one particle, {band_mm} mm) is wider than 2·E·G_f/f_t² = {limit_mm:.4} mm, so the \
-         softening law would snap back (allowed: G_f > f_t²·dx/(2E) = {min_gf_n_per_m:.4} N/m, or a finer dx)"
+        "the crack band ({band_mm} mm: one particle, or the widest cell of cracks.band_cell_mm) is wider than \
+         2·E·G_f/f_t² = {limit_mm:.4} mm, so the softening law would snap back (allowed: G_f > f_t²·h/(2E) = \
+         {min_gf_n_per_m:.4} N/m, or a narrower band: a finer dx, smaller cells)"
     )]
     SnapBack { band_mm: f64, limit_mm: f64, min_gf_n_per_m: f64 },
 }

@@ -9,6 +9,7 @@
 //! the scene names it, and stepped in [`Simulation::step`].
 
 pub mod ageing;
+pub mod band_cells;
 pub mod crack_measures;
 pub mod cracks;
 pub mod creep;
@@ -33,6 +34,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 use ageing::Ageing;
+use band_cells::{BandCells, CellStress};
 use crack_measures::CrackShape;
 use cracks::CrackAnalysis;
 use creep::{BasicCreep, CreepModel, KelvinChain};
@@ -280,6 +282,9 @@ pub struct FractureConfig {
     /// The largest share of its stress a particle loses in one tooth's drop before its last
     /// (docs/model.md §7.10; 1: the N teeth of the cubic spacing only).
     pub max_tooth_drop: f64,
+    /// Centre spacing of the cells that share a crack band's damage (m; docs/model.md §7.12):
+    /// `None`, every particle is its own band.
+    pub band_cell_m: Option<f64>,
     /// The scatter of the strength over the scene (docs/model.md §7.7).
     pub scatter: StrengthScatter,
 }
@@ -420,6 +425,8 @@ pub struct FractureStep {
 const JITTER_STREAM: u64 = 0x6a09_e667_f3bc_c908;
 /// … and the strength's scatter its own (docs/model.md §7.7).
 const FLAW_STREAM: u64 = 0xbb67_ae85_84ca_a73b;
+/// … and the band's cells theirs (docs/model.md §7.12).
+const CELL_STREAM: u64 = 0x3c6e_f372_fe94_f82b;
 /// The strength factors of the scatter are rounded to this step, so that particles share
 /// their softening laws (a thousandth of the strength, far below any scatter worth drawing).
 const SCATTER_STEP: f64 = 1e-3;
@@ -447,6 +454,10 @@ struct FractureState {
     energy: EnergyBook,
     /// Particles whose first crack σ_zz drove (generalised plane strain, docs/model.md §6.1).
     axial_first: usize,
+    /// The cells that share a band's damage, and each cell's own law once it has cracked
+    /// (its band as wide as the cell across its crack; docs/model.md §7.12).
+    cells: Option<BandCells>,
+    cell_law: Vec<Option<u16>>,
 }
 
 /// The SPH gradient spreads a one-particle band's opening over about this many spacings: on
@@ -784,6 +795,14 @@ impl Simulation {
             return None;
         }
         self.mechanics.as_ref().map(|m| m.stiffness().iter().map(|&s| (1.0 - s) as f32).collect())
+    }
+
+    /// The centre (m) of the cell each real particle shares its damage with under
+    /// `cracks.band_cell_mm` (docs/model.md §7.12; `None` for a particle that never fails),
+    /// when the scene has such cells.
+    pub fn band_cell_centres(&self) -> Option<Vec<Option<[f64; 2]>>> {
+        let cells = self.fracture.as_ref()?.cells.as_ref()?;
+        Some((0..self.particles.n_real).map(|i| cells.cell_of(i).map(|c| cells.centre(c))).collect())
     }
 
     /// The strength (Pa) of each real particle's present tooth: its phase's strength times its
@@ -1204,6 +1223,19 @@ impl Simulation {
                     // 28-day ones, so the stress is measured against them scaled.
                     principal.iter_mut().for_each(|p| *p /= strength_factor);
                 }
+                // A cell's particles read its mean stress (docs/model.md §7.12).
+                let cell_stress: Vec<CellStress> = match self.fracture.as_ref().and_then(|f| f.cells.as_ref()) {
+                    Some(cells) => {
+                        let cs = cells.stresses(m.stress(), m.intact());
+                        for (i, p) in principal.iter_mut().enumerate().take(n_real) {
+                            if let Some(c) = cells.cell_of(i) {
+                                *p = cs[c].sigma1_pa / strength_factor;
+                            }
+                        }
+                        cs
+                    }
+                    None => Vec::new(),
+                };
                 let positions = (&self.particles.x[..], &self.particles.y[..]);
                 let mut failing =
                     failure::select(&principal, m.intact(), &self.strength_pa, positions, &self.config.failure);
@@ -1268,8 +1300,37 @@ impl Simulation {
                     newly_failed += 1;
                 }
                 for &i in &failing {
-                    let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles fail") as usize];
                     let k = fracture.tooth[i] as usize;
+                    if let Some(c) = fracture.cells.as_ref().and_then(|cells| cells.cell_of(i)) {
+                        // A cell's first crack sets its band's width across the crack.
+                        if fracture.cell_law[c].is_none() {
+                            let cells = fracture.cells.as_ref().expect("cells");
+                            let h = cells.width_m(
+                                c,
+                                cell_stress[c].normal,
+                                &self.particles.x,
+                                &self.particles.y,
+                                self.particles.dx,
+                            );
+                            let base = &fracture.laws[fracture.law_of[i].expect("breakable") as usize];
+                            let material = &self.materials[i];
+                            let law = SawTooth::softening(
+                                self.config.fracture.softening,
+                                material.youngs_modulus_pa,
+                                base.strength_pa[0],
+                                material.fracture_energy_n_per_m,
+                                h,
+                                self.config.fracture.teeth,
+                                self.config.fracture.max_tooth_drop,
+                            )
+                            .expect("no cell is wider than the band checked at setup");
+                            fracture.laws.push(law);
+                            fracture.cell_law[c] =
+                                Some(u16::try_from(fracture.laws.len() - 1).expect("fewer than 65,536 laws"));
+                        }
+                        fracture.law_of[i] = fracture.cell_law[c];
+                    }
+                    let law = &fracture.laws[fracture.law_of[i].expect("only breakable particles fail") as usize];
                     let youngs = modulus_factor * self.materials[i].youngs_modulus_pa;
                     let sigma1 = principal[i] * strength_factor;
                     if k == 0 && m.axial_governs(i) {
@@ -1347,13 +1408,19 @@ fn fracture_state(
     let mut keys: HashMap<(Phase, u64, u64), usize> = HashMap::new();
     let mut laws = Vec::new();
     let mut law_of = Vec::with_capacity(n);
+    // The cells of §7.12 join particles of one phase and stiffness, whatever their strength.
+    let mut groups: HashMap<(Phase, u64), u32> = HashMap::new();
+    let mut group_of = Vec::with_capacity(n);
     for i in 0..n {
         let m = &materials[i];
         let gripped = grips.is_some_and(|g| g[i]);
         let (Some(ft), false) = (m.tensile_strength_pa, gripped) else {
             law_of.push(None);
+            group_of.push(None);
             continue;
         };
+        let next = groups.len() as u32;
+        group_of.push(Some(*groups.entry((phases[i], m.youngs_modulus_pa.to_bits())).or_insert(next)));
         let shape_factor = match config.shape {
             Shape::Strip(s) => s.strength_factor(particles.x[i]),
             Shape::Disk | Shape::Ring { .. } => 1.0,
@@ -1387,11 +1454,55 @@ fn fracture_state(
         };
         law_of.push(Some(u16::try_from(index).expect("fewer than 65,536 softening laws")));
     }
+    let cells = match (config.fracture.model, config.fracture.band_cell_m) {
+        (CrackModel::CrackBand, Some(spacing)) => Some(BandCells::new(
+            &particles.x[..n],
+            &particles.y[..n],
+            &group_of,
+            spacing,
+            config.meso.seed ^ CELL_STREAM,
+        )),
+        _ => None,
+    };
+    if let Some(cells) = &cells {
+        // Until it cracks a cell holds the mean strength of its particles: a law whose first
+        // tooth's strength alone is read, built for the widest band a cell can have (every
+        // point lies within one spacing of its centre) so that a snap-back is refused here.
+        let widest_m = 2.0 * config.fracture.band_cell_m.expect("cells have a spacing") + config.dx_m;
+        for c in 0..cells.cells() {
+            let members = cells.members(c);
+            let ft = members
+                .iter()
+                .map(|&i| laws[law_of[i as usize].expect("breakable") as usize].strength_pa[0])
+                .sum::<f64>()
+                / members.len() as f64;
+            let m = &materials[members[0] as usize];
+            laws.push(
+                SawTooth::softening(
+                    config.fracture.softening,
+                    m.youngs_modulus_pa,
+                    ft,
+                    m.fracture_energy_n_per_m,
+                    widest_m,
+                    config.fracture.teeth,
+                    config.fracture.max_tooth_drop,
+                )
+                .map_err(|source| SetupError::Softening { phase: phases[members[0] as usize].name(), source })?,
+            );
+            let law = Some(u16::try_from(laws.len() - 1).expect("fewer than 65,536 softening laws"));
+            for &i in members {
+                law_of[i as usize] = law;
+            }
+        }
+    }
+    let cell_law = vec![None; cells.as_ref().map_or(0, BandCells::cells)];
     Ok(FractureState {
         laws,
         law_of,
         tooth: vec![0; n],
         energy: EnergyBook { total_j_per_m: 0.0, per_particle_j_per_m3: vec![0.0; n] },
         axial_first: 0,
+        cells,
+        cell_law,
     })
 }
