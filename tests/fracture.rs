@@ -114,6 +114,8 @@ fn a_capped_saw_tooth_keeps_the_strip_at_its_strength_and_energy() {
 /// step, the first crack comes at the strength and the strip cracks through. The cells' band
 /// is as wide as the cell across its crack, which a crack's path through a random tessellation
 /// only approximates: measured −0.9 % and −16.4 % of G_f·W at 1 and 0.5 mm, held within 20 %.
+/// A cell opens as one band (its width plus dx times its inelastic strain), read against the
+/// displacement jump across the crack.
 #[test]
 fn band_cells_share_their_damage_and_are_the_same_at_every_dx() {
     let centres = |dx: &str| {
@@ -148,9 +150,19 @@ fn band_cells_share_their_damage_and_are_the_same_at_every_dx() {
         let mut sim = Simulation::new(config).unwrap();
         let cell_of = sim.band_cell_centres().unwrap();
         let mut first_crack_pa = None;
+        let (mut compared, mut ratios) = (0, (f64::INFINITY, 0.0f64));
         while let Some(report) = sim.step().unwrap() {
             if first_crack_pa.is_none() && report.fracture.events > 0 {
                 first_crack_pa = report.fracture.first_round_peak_pa;
+            }
+            // The cell's opening (its width plus dx times its inelastic strain) against the
+            // displacement jump between the first intact particles on either side (§7.6).
+            let openings = sim.crack_openings_m().unwrap();
+            let widest = openings.iter().copied().filter(|w| w.is_finite()).fold(0.0, f64::max);
+            if !openings.iter().any(|w| w.is_infinite()) && widest > 1e-6 {
+                let ratio = widest / sim.crack_shape().unwrap().width_max_m;
+                ratios = (ratios.0.min(ratio), ratios.1.max(ratio));
+                compared += 1;
             }
             let s = sim.mechanics().unwrap().stiffness();
             let mut factor: std::collections::HashMap<[u64; 2], f64> = std::collections::HashMap::new();
@@ -168,9 +180,16 @@ fn band_cells_share_their_damage_and_are_the_same_at_every_dx() {
         let energy = sim.dissipated_energy_j_per_m().unwrap() / gf_w - 1.0;
         let cracked = sim.damage().unwrap().iter().filter(|&&d| d == 1.0).count();
         println!(
-            "band cells, dx {dx_mm} mm: first crack at {first:.4} f_t, energy {:+.2} % of G_f·W, {cracked} cracked",
-            100.0 * energy
+            "band cells, dx {dx_mm} mm: first crack at {first:.4} f_t, energy {:+.2} % of G_f·W, {cracked} cracked; \
+             widest opening over the jump {:.3}–{:.3} over {compared} steps",
+            100.0 * energy,
+            ratios.0,
+            ratios.1
         );
+        assert!(compared >= 10, "dx {dx_mm}: only {compared} steps with an open band");
+        // Measured 0.96–1.08 at 1 mm and 1.10–1.30 at 0.5 mm: the widest cell reads its mean
+        // stress, the jump is read across the whole crack.
+        assert!(ratios.0 > 0.9 && ratios.1 < 1.35, "dx {dx_mm}: opening over jump {:.3}–{:.3}", ratios.0, ratios.1);
         // The cell's mean stress is the uniform one: the first crack within 2 % of the weak zone's
         // strength (the cell's mean over its particles' strengths lies between it and f_t).
         assert!(first > weak * 0.98 && first < 1.02, "dx {dx_mm}: first crack at {first:.4} f_t");

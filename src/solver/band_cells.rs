@@ -176,17 +176,21 @@ impl BandCells {
     }
 
     /// Each cell's mean in-plane stress [σxx, σyy, σxy] over its members read as σ1 and its
-    /// direction (the crack's normal), the members that `carries` says still carry counted only.
-    pub fn stresses(&self, stress: &[[f64; 3]], carries: &[bool]) -> Vec<CellStress> {
+    /// direction (the crack's normal), the members that `carries` says still carry counted only;
+    /// with `axial` (σ_zz, generalised plane strain, docs/model.md §6.1) σ1 is the larger of the
+    /// in-plane one and the mean σ_zz, as a particle's is.
+    pub fn stresses(&self, stress: &[[f64; 3]], axial: Option<&[f64]>, carries: &[bool]) -> Vec<CellStress> {
         (0..self.cells())
             .into_par_iter()
             .map(|c| {
                 let mut sum = [0.0; 3];
+                let mut zz = 0.0;
                 let mut k = 0usize;
                 for &i in self.members(c) {
                     if carries[i as usize] {
                         let s = stress[i as usize];
                         sum = [sum[0] + s[0], sum[1] + s[1], sum[2] + s[2]];
+                        zz += axial.map_or(0.0, |a| a[i as usize]);
                         k += 1;
                     }
                 }
@@ -197,7 +201,9 @@ impl BandCells {
                 let centre = 0.5 * (sxx + syy);
                 let radius = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
                 let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-                CellStress { sigma1_pa: centre + radius, normal: [angle.cos(), angle.sin()] }
+                let in_plane = centre + radius;
+                let sigma1_pa = if axial.is_some() { in_plane.max(zz / k as f64) } else { in_plane };
+                CellStress { sigma1_pa, normal: [angle.cos(), angle.sin()] }
             })
             .collect()
     }
@@ -205,7 +211,8 @@ impl BandCells {
     /// The width of cell c across its crack (normal `n`): the spread of its members along n
     /// plus one spacing, each particle standing for its cell of side dx (m).
     pub fn width_m(&self, c: usize, n: [f64; 2], x: &[f64], y: &[f64], dx: f64) -> f64 {
-        let (lo, hi) = self.members(c).iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+        let members = self.members(c);
+        let (lo, hi) = members.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
             let s = x[i as usize] * n[0] + y[i as usize] * n[1];
             (lo.min(s), hi.max(s))
         });

@@ -447,7 +447,7 @@ struct FractureState {
     /// The distinct saw-tooth laws of the scene (one per breakable phase and strength).
     laws: Vec<SawTooth>,
     /// Which law each real particle follows (`None`: never fails).
-    law_of: Vec<Option<u16>>,
+    law_of: Vec<Option<u32>>,
     /// The present tooth of each real particle.
     tooth: Vec<u16>,
     /// The energy dissipated so far.
@@ -457,7 +457,9 @@ struct FractureState {
     /// The cells that share a band's damage, and each cell's own law once it has cracked
     /// (its band as wide as the cell across its crack; docs/model.md §7.12).
     cells: Option<BandCells>,
-    cell_law: Vec<Option<u16>>,
+    cell_law: Vec<Option<u32>>,
+    /// Each cell's band width (m), set at its first crack.
+    cell_width_m: Vec<f64>,
 }
 
 /// The SPH gradient spreads a one-particle band's opening over about this many spacings: on
@@ -844,15 +846,31 @@ impl Simulation {
         if self.config.fracture.model != CrackModel::CrackBand {
             return None;
         }
-        let band = BAND_OPENING_SPREAD * self.config.dx_m;
-        let principal = m.max_principal_stress();
+        let dx = self.config.dx_m;
+        let mut band = vec![BAND_OPENING_SPREAD * dx; self.particles.n_real];
+        let mut principal = m.max_principal_stress();
+        if let Some(f) = self.fracture.as_ref() {
+            if let Some(cells) = f.cells.as_ref() {
+                // A cell's band opens as one: its mean stress, spread over its width and the
+                // spacing the gradient adds at its faces (dx + dx for one particle; §7.12).
+                let axial = m.axial_strain().is_some().then(|| m.stress_zz());
+                let cs = cells.stresses(m.stress(), axial, m.intact());
+                for i in 0..self.particles.n_real {
+                    if let Some(c) = cells.cell_of(i).filter(|&c| f.cell_width_m[c] > 0.0) {
+                        band[i] = f.cell_width_m[c] + dx;
+                        principal[i] = cs[c].sigma1_pa;
+                    }
+                }
+            }
+        }
         let factor = m.modulus_factor();
         let openings = m
             .stiffness()
             .iter()
             .zip(&principal)
             .zip(&self.materials)
-            .map(|((&s, &sigma1), material)| {
+            .zip(&band)
+            .map(|(((&s, &sigma1), material), &band)| {
                 if s >= 1.0 {
                     0.0
                 } else if s == 0.0 {
@@ -1226,7 +1244,8 @@ impl Simulation {
                 // A cell's particles read its mean stress (docs/model.md §7.12).
                 let cell_stress: Vec<CellStress> = match self.fracture.as_ref().and_then(|f| f.cells.as_ref()) {
                     Some(cells) => {
-                        let cs = cells.stresses(m.stress(), m.intact());
+                        let axial = m.axial_strain().is_some().then(|| m.stress_zz());
+                        let cs = cells.stresses(m.stress(), axial, m.intact());
                         for (i, p) in principal.iter_mut().enumerate().take(n_real) {
                             if let Some(c) = cells.cell_of(i) {
                                 *p = cs[c].sigma1_pa / strength_factor;
@@ -1325,8 +1344,9 @@ impl Simulation {
                             )
                             .expect("no cell is wider than the band checked at setup");
                             fracture.laws.push(law);
+                            fracture.cell_width_m[c] = h;
                             fracture.cell_law[c] =
-                                Some(u16::try_from(fracture.laws.len() - 1).expect("fewer than 65,536 laws"));
+                                Some(u32::try_from(fracture.laws.len() - 1).expect("fewer than 2³² laws"));
                         }
                         fracture.law_of[i] = fracture.cell_law[c];
                     }
@@ -1452,7 +1472,7 @@ fn fracture_state(
                 laws.len() - 1
             }
         };
-        law_of.push(Some(u16::try_from(index).expect("fewer than 65,536 softening laws")));
+        law_of.push(Some(u32::try_from(index).expect("fewer than 2³² softening laws")));
     }
     let cells = match (config.fracture.model, config.fracture.band_cell_m) {
         (CrackModel::CrackBand, Some(spacing)) => Some(BandCells::new(
@@ -1469,6 +1489,8 @@ fn fracture_state(
         // tooth's strength alone is read, built for the widest band a cell can have (every
         // point lies within one spacing of its centre) so that a snap-back is refused here.
         let widest_m = 2.0 * config.fracture.band_cell_m.expect("cells have a spacing") + config.dx_m;
+        // Cells of one phase, stiffness and mean strength share their law.
+        let mut shared: HashMap<(u32, u64), u32> = HashMap::new();
         for c in 0..cells.cells() {
             let members = cells.members(c);
             let ft = members
@@ -1476,26 +1498,36 @@ fn fracture_state(
                 .map(|&i| laws[law_of[i as usize].expect("breakable") as usize].strength_pa[0])
                 .sum::<f64>()
                 / members.len() as f64;
-            let m = &materials[members[0] as usize];
-            laws.push(
-                SawTooth::softening(
-                    config.fracture.softening,
-                    m.youngs_modulus_pa,
-                    ft,
-                    m.fracture_energy_n_per_m,
-                    widest_m,
-                    config.fracture.teeth,
-                    config.fracture.max_tooth_drop,
-                )
-                .map_err(|source| SetupError::Softening { phase: phases[members[0] as usize].name(), source })?,
-            );
-            let law = Some(u16::try_from(laws.len() - 1).expect("fewer than 65,536 softening laws"));
+            let first = members[0] as usize;
+            let key = (group_of[first].expect("breakable"), ft.to_bits());
+            let law = match shared.get(&key) {
+                Some(&law) => law,
+                None => {
+                    let m = &materials[first];
+                    laws.push(
+                        SawTooth::softening(
+                            config.fracture.softening,
+                            m.youngs_modulus_pa,
+                            ft,
+                            m.fracture_energy_n_per_m,
+                            widest_m,
+                            config.fracture.teeth,
+                            config.fracture.max_tooth_drop,
+                        )
+                        .map_err(|source| SetupError::Softening { phase: phases[first].name(), source })?,
+                    );
+                    let law = u32::try_from(laws.len() - 1).expect("fewer than 2³² softening laws");
+                    shared.insert(key, law);
+                    law
+                }
+            };
             for &i in members {
-                law_of[i as usize] = law;
+                law_of[i as usize] = Some(law);
             }
         }
     }
     let cell_law = vec![None; cells.as_ref().map_or(0, BandCells::cells)];
+    let cell_width_m = vec![0.0; cell_law.len()];
     Ok(FractureState {
         laws,
         law_of,
@@ -1504,5 +1536,6 @@ fn fracture_state(
         axial_first: 0,
         cells,
         cell_law,
+        cell_width_m,
     })
 }
