@@ -289,6 +289,22 @@ pub struct FractureConfig {
     pub scatter: StrengthScatter,
 }
 
+impl FractureConfig {
+    /// The crack band's saw-tooth of a material at `strength_pa` in a band `band_m` wide: one
+    /// particle, or a cell of §7.12 (docs/model.md §7.1).
+    fn band_law(&self, material: &PhaseMaterial, strength_pa: f64, band_m: f64) -> Result<SawTooth, SawToothError> {
+        SawTooth::softening(
+            self.softening,
+            material.youngs_modulus_pa,
+            strength_pa,
+            material.fracture_energy_n_per_m,
+            band_m,
+            self.teeth,
+            self.max_tooth_drop,
+        )
+    }
+}
+
 /// Setup failures.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
@@ -1332,17 +1348,11 @@ impl Simulation {
                                 self.particles.dx,
                             );
                             let base = &fracture.laws[fracture.law_of[i].expect("breakable") as usize];
-                            let material = &self.materials[i];
-                            let law = SawTooth::softening(
-                                self.config.fracture.softening,
-                                material.youngs_modulus_pa,
-                                base.strength_pa[0],
-                                material.fracture_energy_n_per_m,
-                                h,
-                                self.config.fracture.teeth,
-                                self.config.fracture.max_tooth_drop,
-                            )
-                            .expect("no cell is wider than the band checked at setup");
+                            let law = self
+                                .config
+                                .fracture
+                                .band_law(&self.materials[i], base.strength_pa[0], h)
+                                .expect("no cell is wider than the band checked at setup");
                             fracture.laws.push(law);
                             fracture.cell_width_m[c] = h;
                             fracture.cell_law[c] =
@@ -1457,16 +1467,10 @@ fn fracture_state(
                 let ft = ft * factor;
                 laws.push(match config.fracture.model {
                     CrackModel::Strength => SawTooth::strength(ft),
-                    CrackModel::CrackBand => SawTooth::softening(
-                        config.fracture.softening,
-                        m.youngs_modulus_pa,
-                        ft,
-                        m.fracture_energy_n_per_m,
-                        config.dx_m,
-                        config.fracture.teeth,
-                        config.fracture.max_tooth_drop,
-                    )
-                    .map_err(|source| SetupError::Softening { phase: phases[i].name(), source })?,
+                    CrackModel::CrackBand => config
+                        .fracture
+                        .band_law(m, ft, config.dx_m)
+                        .map_err(|source| SetupError::Softening { phase: phases[i].name(), source })?,
                 });
                 keys.insert(key, laws.len() - 1);
                 laws.len() - 1
@@ -1503,18 +1507,11 @@ fn fracture_state(
             let law = match shared.get(&key) {
                 Some(&law) => law,
                 None => {
-                    let m = &materials[first];
                     laws.push(
-                        SawTooth::softening(
-                            config.fracture.softening,
-                            m.youngs_modulus_pa,
-                            ft,
-                            m.fracture_energy_n_per_m,
-                            widest_m,
-                            config.fracture.teeth,
-                            config.fracture.max_tooth_drop,
-                        )
-                        .map_err(|source| SetupError::Softening { phase: phases[first].name(), source })?,
+                        config
+                            .fracture
+                            .band_law(&materials[first], ft, widest_m)
+                            .map_err(|source| SetupError::Softening { phase: phases[first].name(), source })?,
                     );
                     let law = u32::try_from(laws.len() - 1).expect("fewer than 2³² softening laws");
                     shared.insert(key, law);
