@@ -2,8 +2,8 @@
 //! not one particle. The scene is cut into the cells of a random tessellation — the Voronoi
 //! cells of a Poisson-disc set of centres at least `spacing` apart, drawn in the scene's
 //! coordinates from its seed, so the same cells at every dx and every turn of the lattice —
-//! and each cell's breakable particles of one softening law soften as one: they read the cell's
-//! mean stress, drop their teeth together, and the band's width is the cell's.
+//! and each cell's breakable particles of one phase and stiffness soften as one: they read the
+//! cell's mean stress, drop their teeth together, and the band's width is the cell's.
 
 use rand::Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -11,12 +11,14 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
+use super::mechanics::{max_principal, Mechanics};
+
 /// Candidates tried around each active centre before it is retired (Bridson 2007): 30 leaves
 /// few gaps wider than the spacing.
 const CANDIDATES: usize = 30;
 
 /// A particle in no cell (it never fails).
-pub const NO_CELL: u32 = u32::MAX;
+const NO_CELL: u32 = u32::MAX;
 
 /// The cells, and which particles each holds.
 pub struct BandCells {
@@ -197,15 +199,21 @@ impl BandCells {
                 if k == 0 {
                     return CellStress { sigma1_pa: f64::NEG_INFINITY, normal: [1.0, 0.0] };
                 }
-                let [sxx, syy, sxy] = sum.map(|v| v / k as f64);
-                let centre = 0.5 * (sxx + syy);
-                let radius = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
+                let mean = sum.map(|v| v / k as f64);
+                let [sxx, syy, sxy] = mean;
                 let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-                let in_plane = centre + radius;
+                let in_plane = max_principal(mean);
                 let sigma1_pa = if axial.is_some() { in_plane.max(zz / k as f64) } else { in_plane };
                 CellStress { sigma1_pa, normal: [angle.cos(), angle.sin()] }
             })
             .collect()
+    }
+
+    /// [`Self::stresses`] of the mechanics' last solve, σ_zz included under generalised plane
+    /// strain, over the particles that still carry.
+    pub fn read(&self, m: &Mechanics) -> Vec<CellStress> {
+        let axial = m.axial_strain().is_some().then(|| m.stress_zz());
+        self.stresses(m.stress(), axial, m.intact())
     }
 
     /// The width of cell c across its crack (normal `n`): the spread of its members along n

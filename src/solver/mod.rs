@@ -869,8 +869,7 @@ impl Simulation {
             if let Some(cells) = f.cells.as_ref() {
                 // A cell's band opens as one: its mean stress, spread over its width and the
                 // spacing the gradient adds at its faces (dx + dx for one particle; §7.12).
-                let axial = m.axial_strain().is_some().then(|| m.stress_zz());
-                let cs = cells.stresses(m.stress(), axial, m.intact());
+                let cs = cells.read(m);
                 for i in 0..self.particles.n_real {
                     if let Some(c) = cells.cell_of(i).filter(|&c| f.cell_width_m[c] > 0.0) {
                         band[i] = f.cell_width_m[c] + dx;
@@ -1260,8 +1259,7 @@ impl Simulation {
                 // A cell's particles read its mean stress (docs/model.md §7.12).
                 let cell_stress: Vec<CellStress> = match self.fracture.as_ref().and_then(|f| f.cells.as_ref()) {
                     Some(cells) => {
-                        let axial = m.axial_strain().is_some().then(|| m.stress_zz());
-                        let cs = cells.stresses(m.stress(), axial, m.intact());
+                        let cs = cells.read(m);
                         for (i, p) in principal.iter_mut().enumerate().take(n_real) {
                             if let Some(c) = cells.cell_of(i) {
                                 *p = cs[c].sigma1_pa / strength_factor;
