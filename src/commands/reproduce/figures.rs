@@ -50,6 +50,16 @@ fn shown_physics(plan: &Plan) -> Physics {
     }
 }
 
+/// What the field figures' titles name the runs by: the physics, and the plan's `--set`
+/// values where it has any (a study under `--set cracks.band_cell_mm=2` is not the defaults).
+fn runs_label(plan: &Plan, physics: Physics) -> String {
+    if plan.sets.is_empty() {
+        physics.name().to_string()
+    } else {
+        format!("{}; {}", physics.name(), plan.sets.join(", "))
+    }
+}
+
 /// Writes `figures/humidity_<family>.png`, `figures/cracks.png` and `figures/trends.png`
 /// (the field figures from each scheme's first seed).
 pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
@@ -57,6 +67,7 @@ pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
     std::fs::create_dir_all(&dir)?;
     let physics = shown_physics(plan);
     let seed = plan.seeds[0];
+    let label = runs_label(plan, physics);
     let run_of = |scheme: &str| RunId { physics, scheme: scheme.to_string(), seed };
     let finished = |scheme: &str| super::finished(&run_of(scheme), out_dir);
     // Humidity at the kept days, one family per figure, one scheme per row.
@@ -69,8 +80,7 @@ pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
         let width = LABEL_W + FIGURE_DAYS.len() * (TILE_PX + GAP);
         let height = HEAD + schemes.len() * (TILE_PX + GAP) + 24;
         let mut canvas = Canvas::new(width, height);
-        let title =
-            format!("Family {}: humidity ({}, seed {seed}, {})", family.letter(), family.parameter().1, physics.name());
+        let title = format!("Family {}: humidity ({}, seed {seed}, {label})", family.letter(), family.parameter().1);
         canvas.text(8, 8, 1, &ascii(&title), BLACK);
         for (k, day) in FIGURE_DAYS.iter().enumerate() {
             canvas.text(
@@ -101,7 +111,7 @@ pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
     let width = LABEL_W + columns * (TILE_PX + GAP);
     let height = HEAD + Family::ALL.len() * (TILE_PX + GAP + 14) + 24;
     let mut canvas = Canvas::new(width, height);
-    canvas.text(8, 8, 1, &format!("Crack patterns at day 28 (seed {seed}, {})", physics.name()), BLACK);
+    canvas.text(8, 8, 1, &ascii(&format!("Crack patterns at day 28 (seed {seed}, {label})")), BLACK);
     let mut any = false;
     for (row, family) in Family::ALL.iter().enumerate() {
         let top = HEAD + row * (TILE_PX + GAP + 14);
@@ -159,4 +169,24 @@ pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
 /// The 8×8 font has ASCII only: µ, α, ², … written out.
 fn ascii(text: &str) -> String {
     text.replace('µ', "u").replace('α', "alpha").replace('²', "2").replace('·', ".")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A study under `--set` names its settings in the figures' titles, the defaults only theirs.
+    #[test]
+    fn the_figures_name_the_studys_settings() {
+        let mut plan = Plan {
+            schemes: vec!["D1".into()],
+            seeds: vec![1],
+            physics: vec![Physics::Defaults],
+            sets: Vec::new(),
+            record_every: 10,
+        };
+        assert_eq!(runs_label(&plan, Physics::Defaults), "defaults");
+        plan.sets = vec!["cracks.band_cell_mm=2".into()];
+        assert_eq!(runs_label(&plan, Physics::Defaults), "defaults; cracks.band_cell_mm=2");
+    }
 }
