@@ -152,8 +152,9 @@ pub struct BarPanel {
 }
 
 /// Panels of means with their intervals, `columns` to a row, each on its own y range (its
-/// smallest and largest value written at the axis); a legend of the series below.
-pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str]) -> (usize, usize, Vec<u8>) {
+/// smallest and largest value written at the axis); a legend of the series below, ending in
+/// `caption` (what the bars are).
+pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], caption: &str) -> (usize, usize, Vec<u8>) {
     const PW: usize = 230;
     const PH: usize = 150;
     const ML: usize = 64;
@@ -217,7 +218,7 @@ pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str]) -> (
         c.text(x + 14, y + 1, 1, name, black);
         x += 14 + 8 * name.len() as i64 + 24;
     }
-    c.text(x, y + 1, 1, "mean and 95 % interval over the seeds", black);
+    c.text(x, y + 1, 1, caption, black);
     (w, h, c.px)
 }
 

@@ -60,6 +60,17 @@ fn runs_label(plan: &Plan, physics: Physics) -> String {
     }
 }
 
+/// The trends legend's closing words: what a bar is, and the plan's `--set` values where it has
+/// any (the legend names the physics, one colour each).
+fn trends_caption(plan: &Plan) -> String {
+    let bars = "mean and 95 % interval over the seeds";
+    if plan.sets.is_empty() {
+        bars.to_string()
+    } else {
+        format!("{bars}; {}", plan.sets.join(", "))
+    }
+}
+
 /// Writes `figures/humidity_<family>.png`, `figures/cracks.png` and `figures/trends.png`
 /// (the field figures from each scheme's first seed).
 pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
@@ -162,7 +173,7 @@ pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
     }
     let names: Vec<&str> = plan.physics.iter().map(|p| p.name()).collect();
     let columns = Family::ALL.iter().filter(|f| plan.schemes.iter().any(|s| Family::of(s) == Some(**f))).count();
-    let (w, h, px) = error_bar_grid(columns, &panels, &names);
+    let (w, h, px) = error_bar_grid(columns, &panels, &names, &ascii(&trends_caption(plan)));
     write_png(&dir.join("trends.png"), &px, w, h)
 }
 
@@ -188,5 +199,8 @@ mod tests {
         assert_eq!(runs_label(&plan, Physics::Defaults), "defaults");
         plan.sets = vec!["cracks.band_cell_mm=2".into()];
         assert_eq!(runs_label(&plan, Physics::Defaults), "defaults; cracks.band_cell_mm=2");
+        assert_eq!(trends_caption(&plan), "mean and 95 % interval over the seeds; cracks.band_cell_mm=2");
+        plan.sets.clear();
+        assert_eq!(trends_caption(&plan), "mean and 95 % interval over the seeds");
     }
 }
