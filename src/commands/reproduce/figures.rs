@@ -50,25 +50,24 @@ fn shown_physics(plan: &Plan) -> Physics {
     }
 }
 
-/// What the field figures' titles name the runs by: the physics, and the plan's `--set`
-/// values where it has any (a study under `--set cracks.band_cell_mm=2` is not the defaults).
-fn runs_label(plan: &Plan, physics: Physics) -> String {
-    if plan.sets.is_empty() {
-        physics.name().to_string()
-    } else {
-        format!("{}; {}", physics.name(), plan.sets.join(", "))
+/// `text`, then the plan's `--set` values where it has any (a study under
+/// `--set cracks.band_cell_mm=2` is not the defaults).
+fn with_settings(plan: &Plan, text: &str) -> String {
+    match plan.settings() {
+        Some(sets) => format!("{text}; {sets}"),
+        None => text.to_string(),
     }
 }
 
-/// The trends legend's closing words: what a bar is, and the plan's `--set` values where it has
-/// any (the legend names the physics, one colour each).
+/// What the field figures' titles name the runs by: the physics, and the `--set` values.
+fn runs_label(plan: &Plan, physics: Physics) -> String {
+    with_settings(plan, physics.name())
+}
+
+/// The trends legend's closing words: what a bar is, and the `--set` values (the legend names
+/// the physics, one colour each).
 fn trends_caption(plan: &Plan) -> String {
-    let bars = "mean and 95 % interval over the seeds";
-    if plan.sets.is_empty() {
-        bars.to_string()
-    } else {
-        format!("{bars}; {}", plan.sets.join(", "))
-    }
+    with_settings(plan, "mean and 95 % interval over the seeds")
 }
 
 /// Writes `figures/humidity_<family>.png`, `figures/cracks.png` and `figures/trends.png`

@@ -173,6 +173,12 @@ impl RunId {
 }
 
 impl Plan {
+    /// The runs' `--set` values as the report and the figures name them; `None` for the
+    /// presets' own settings.
+    pub fn settings(&self) -> Option<String> {
+        (!self.sets.is_empty()).then(|| self.sets.join(", "))
+    }
+
     pub fn of(request: &ReproduceRequest) -> Result<Plan> {
         let schemes: Vec<String> = if !request.only.is_empty() {
             request.only.clone()

@@ -137,7 +137,7 @@ pub fn markdown(study: &Study, missing: usize) -> String {
         plan.schemes.join(", "),
         plan.seeds.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", "),
         plan.physics.iter().map(|p| p.describe()).collect::<Vec<_>>().join("; "),
-        if plan.sets.is_empty() { "the presets' own".to_string() } else { plan.sets.join(", ") }
+        plan.settings().unwrap_or_else(|| "the presets' own".to_string())
     );
     if missing > 0 {
         let _ = writeln!(md, "**{missing} runs of the plan have not finished**; the numbers rest on the others.\n");
