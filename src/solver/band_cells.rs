@@ -181,7 +181,7 @@ impl BandCells {
     /// direction (the crack's normal), the members that `carries` says still carry counted only;
     /// with `axial` (σ_zz, generalised plane strain, docs/model.md §6.1) σ1 is the larger of the
     /// in-plane one and the mean σ_zz, as a particle's is.
-    pub fn stresses(&self, stress: &[[f64; 3]], axial: Option<&[f64]>, carries: &[bool]) -> Vec<CellStress> {
+    fn stresses(&self, stress: &[[f64; 3]], axial: Option<&[f64]>, carries: &[bool]) -> Vec<CellStress> {
         (0..self.cells())
             .into_par_iter()
             .map(|c| {
