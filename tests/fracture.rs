@@ -200,6 +200,42 @@ fn band_cells_share_their_damage_and_are_the_same_at_every_dx() {
 
 /// The strip's checks at each dx (first crack, energy, stress left) and across them (the
 /// softening branch).
+/// docs/model.md §7.12: with `cracks.band_cell_width = "crack_share"` a cell's band is its area
+/// over its share of the crack, so the chain of cells a crack crosses shares the strip's width
+/// and the strip dissipates G_f·W over every tessellation; the spread along the normal (the
+/// default for cells) falls short of it by a bias. Seeds 1–6 draw six tessellations at 1 mm:
+/// measured −0.4 ± 2.6 % (each within 4.6 %) against −13.3 ± 9.2 %.
+#[test]
+fn cells_that_share_the_cracks_length_hold_the_strips_energy_over_seeds() {
+    let energy = |width: &str, seed: u64| {
+        let sets = [
+            "geometry.dx_mm=1".to_string(),
+            "cracks.band_cell_mm=2".to_string(),
+            format!("cracks.band_cell_width=\"{width}\""),
+            format!("seed={seed}"),
+        ];
+        let config = common::config("strip", &sets.iter().map(String::as_str).collect::<Vec<_>>());
+        let workbench::solver::Shape::Strip(strip) = config.shape else { panic!("the strip preset is a strip") };
+        let gf_w = config.materials.mortar.fracture_energy_n_per_m * strip.width_m;
+        let mut sim = Simulation::new(config).unwrap();
+        while sim.step().unwrap().is_some() {}
+        let cracked = sim.damage().unwrap().contains(&1.0);
+        assert!(cracked, "{width}, seed {seed}: nothing cracked through");
+        sim.dissipated_energy_j_per_m().unwrap() / gf_w - 1.0
+    };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let share: Vec<f64> = (1..=6).map(|seed| energy("crack_share", seed)).collect();
+    let spread: Vec<f64> = (1..=6).map(|seed| energy("normal_spread", seed)).collect();
+    println!("strip at 1 mm, seeds 1–6, off G_f·W: crack share {share:.4?}, normal spread {spread:.4?}");
+    assert!(share.iter().all(|e| e.abs() < 0.05), "crack share: {share:?}");
+    assert!(mean(&share).abs() < 0.02, "crack share's mean {:+.4}", mean(&share));
+    assert!(
+        mean(&spread) < -0.05,
+        "normal spread's mean {:+.4}: the bias of docs/model.md §7.12 is gone?",
+        mean(&spread)
+    );
+}
+
 fn check_strip(runs: &[StripRun]) {
     for r in runs {
         let crack = r.first_crack_pa / r.weak_strength_pa - 1.0;

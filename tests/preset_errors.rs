@@ -223,6 +223,15 @@ fn fracture_and_strip_errors_name_the_key_and_the_range() {
         err.to_string().contains("cracks.band_cell_mm") && err.to_string().contains("allowed with it: unset"),
         "{err}"
     );
+    // The cells' width rule (§7.12) needs cells; its name is one of two.
+    let err = load_with(&["cracks.band_cell_width=\"crack_share\""]).unwrap_err();
+    assert!(
+        err.to_string().contains("cracks.band_cell_width") && err.to_string().contains("cracks.band_cell_mm is unset"),
+        "{err}"
+    );
+    assert!(load_with(&["cracks.band_cell_mm=2", "cracks.band_cell_width=\"crack_share\""]).is_ok());
+    let err = load_with(&["cracks.band_cell_mm=2", "cracks.band_cell_width=\"chain\""]).unwrap_err();
+    assert!(err.to_string().contains("cracks.band_cell_width") && err.to_string().contains("normal_spread"), "{err}");
     // The ring's sliding core is a term of the CG's operator; its name is one of two.
     let ring = |sets: &[&str]| load_preset_with("ring", sets);
     let err = ring(&[

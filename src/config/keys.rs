@@ -9,6 +9,7 @@ use serde::Serialize;
 use toml::Value;
 
 use super::schema::{DiffusivityKind, EnvironmentKind, ShapeKind};
+use crate::solver::band_cells::CellWidth;
 use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::{CrackModel, Softening};
@@ -174,6 +175,7 @@ pub const KEYS: &[KeyInfo] = &[
     key("cracks.failure_band", real(0.0, 1.0, false, false), "per round, fail the over-stressed within this band of the most critical"),
     optional("cracks.failure_radius_mm", real(0.0, 1.0e4, true, false), "the band is taken about the most critical over-stressed particle within this distance, so fronts farther apart fail in the same round (mm; unset: the whole scene; docs/model.md §7)"),
     optional("cracks.band_cell_mm", real(0.0, 20.0, true, false), "the crack band's damage is shared by the cells of a random tessellation whose centres are at least this far apart, the band as wide as its cell (mm; unset: one particle; docs/model.md §7.12)"),
+    key("cracks.band_cell_width", Range::OneOf(variant_names::<CellWidth>), "how a cell of cracks.band_cell_mm sets its band's width: its spread along the crack's normal (default), or its area over its share of the crack's length (docs/model.md §7.12)"),
     key("cracks.max_rounds", Range::Integer { min: 1, max: 1_000_000 }, "fail-and-re-solve rounds allowed per step"),
     key("cracks.adjacency_mm", real(0.0, 100.0, true, false), "damaged particles closer than this belong to one crack (mm; never less than the lattice's diagonal neighbours, 1.5 dx)"),
     key("cracks.min_opening_um", real(0.0, 1000.0, false, false), "under the crack band a damaged particle belongs to a crack from this opening (µm; 0: every damaged particle)"),

@@ -391,6 +391,7 @@ impl Preset {
                 softening: s.cracks.softening,
                 max_tooth_drop: s.cracks.max_tooth_drop,
                 band_cell_m: s.cracks.band_cell_mm.map(|mm| M_PER_MM * mm),
+                band_cell_width: s.cracks.band_cell_width,
                 scatter: StrengthScatter {
                     cov: s.cracks.strength_cov,
                     correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::solver::band_cells::CellWidth;
 use crate::solver::creep::CreepModel;
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::{CrackModel, Softening};
@@ -517,6 +518,8 @@ pub struct Cracks {
     /// at least this far apart (mm; docs/model.md §7.12): unset, every particle is its own band.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub band_cell_mm: Option<f64>,
+    /// How a cell of `band_cell_mm` sets its band's width (docs/model.md §7.12).
+    pub band_cell_width: CellWidth,
     pub max_rounds: u64,
     pub adjacency_mm: f64,
     pub min_length_mm: f64,
@@ -547,6 +550,8 @@ impl Default for Cracks {
             failure_radius_mm: None,
             // One particle a band, the crack band of Bažant & Oh on the particle lattice.
             band_cell_mm: None,
+            // The spread along the crack's normal, Oliver's projected width (§7.12).
+            band_cell_width: CellWidth::NormalSpread,
             max_rounds: 2_000,
             // The direct and diagonal neighbours of the seed's 0.5 mm lattice (1.5 spacings),
             // so that every scene at 0.5 mm and coarser counts its cracks as before; a finer

@@ -8,6 +8,7 @@ use super::keys::{self, number, quoted, show, KeyInfo, Range, KEYS};
 use super::schema::Scene;
 use super::schema::{DiffusivityKind, EnvironmentKind, ShapeKind};
 use super::PresetError;
+use crate::solver::band_cells::CellWidth;
 use crate::solver::creep::{BasicCreep, CreepModel, KelvinChain};
 use crate::solver::diffusion::{BoundaryTreatment, DiffusionOperator, Integrator};
 use crate::solver::fracture::{CrackModel, NO_DROP_CAP};
@@ -228,6 +229,12 @@ pub fn check_consistency(scene: &Scene) -> Result<(), PresetError> {
                 "= {} shares the crack band's damage over cells; the seed's law (cracks.model = \"strength\") has no band (allowed with it: unset)",
                 number(mm)
             ),
+        );
+    }
+    if scene.cracks.band_cell_width == CellWidth::CrackShare && scene.cracks.band_cell_mm.is_none() {
+        return invalid(
+            "cracks.band_cell_width",
+            "= \"crack_share\" sets the width of the band's cells, and cracks.band_cell_mm is unset: every particle is its own band (allowed without cells: \"normal_spread\", the default; or set cracks.band_cell_mm)".to_string(),
         );
     }
     if scene.cracks.model == CrackModel::Strength && scene.cracks.max_tooth_drop != NO_DROP_CAP {

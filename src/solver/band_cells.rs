@@ -9,6 +9,7 @@ use rand::Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use super::mechanics::{max_principal, Mechanics};
@@ -20,6 +21,26 @@ const CANDIDATES: usize = 30;
 /// A particle in no cell (it never fails).
 const NO_CELL: u32 = u32::MAX;
 
+/// Two cells touch where two of their particles are lattice neighbours, direct or diagonal
+/// (√2 spacings, with room for rounding).
+const TOUCH_DX: f64 = 1.5;
+
+/// How a cell sets its band's width h at its first crack (docs/model.md §7.12); a cell cracked
+/// through dissipates G_f·A/h, A its area.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellWidth {
+    /// The spread of its particles along the crack's normal plus dx: A/h is the cell's mean
+    /// chord along the crack, what a straight cut at a random place would cross.
+    #[default]
+    NormalSpread,
+    /// Its area over its share of the crack's length: its extent along the crack less half of
+    /// what it shares with each cracked cell it touches along the crack, so that a chain of
+    /// cells across a body shares the body's width; the wider cells of a chain that formed
+    /// before continue their softening on the wider band's envelope.
+    CrackShare,
+}
+
 /// The cells, and which particles each holds.
 pub struct BandCells {
     centres: Vec<[f64; 2]>,
@@ -28,6 +49,9 @@ pub struct BandCells {
     cell_of: Vec<u32>,
     start: Vec<usize>,
     members: Vec<u32>,
+    /// The cells each cell touches, and the mean position of each cell's particles (m).
+    touching: Vec<Vec<u32>>,
+    centroid: Vec<[f64; 2]>,
 }
 
 /// A cell's mean stress read as a crack band reads a particle's: the largest principal stress
@@ -92,7 +116,7 @@ fn poisson_disc(lo: [f64; 2], hi: [f64; 2], spacing: f64, seed: u64) -> Vec<[f64
 impl BandCells {
     /// The cells of the particles at (`x`, `y`) (m) whose `group` is `Some` (the breakable ones):
     /// each goes to its nearest centre, and a centre's particles of one group make one cell.
-    pub fn new(x: &[f64], y: &[f64], group: &[Option<u32>], spacing_m: f64, seed: u64) -> Self {
+    pub fn new(x: &[f64], y: &[f64], group: &[Option<u32>], spacing_m: f64, dx_m: f64, seed: u64) -> Self {
         let n = x.len();
         let pad = 2.0 * spacing_m;
         let lo = [
@@ -160,7 +184,66 @@ impl BandCells {
                 fill[c as usize] += 1;
             }
         }
-        BandCells { centres, centre_of, cell_of, start, members }
+        let centroid = (0..cells)
+            .map(|c| {
+                let m = &members[start[c]..start[c + 1]];
+                let sum = m.iter().fold([0.0, 0.0], |s, &i| [s[0] + x[i as usize], s[1] + y[i as usize]]);
+                [sum[0] / m.len() as f64, sum[1] / m.len() as f64]
+            })
+            .collect();
+        let touching = touching_cells(x, y, &cell_of, cells, TOUCH_DX * dx_m);
+        BandCells { centres, centre_of, cell_of, start, members, touching, centroid }
+    }
+
+    /// The extent (m) of cell c along the unit vector `t`, each particle standing for its
+    /// cell of side dx.
+    fn extent_m(&self, c: usize, t: [f64; 2], x: &[f64], y: &[f64], dx: f64) -> (f64, f64) {
+        let (lo, hi) = self.members(c).iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+            let s = x[i as usize] * t[0] + y[i as usize] * t[1];
+            (lo.min(s), hi.max(s))
+        });
+        (lo - 0.5 * dx, hi + 0.5 * dx)
+    }
+
+    /// Cell c's share (m) of the length of a crack of normal `n` through it ([`CellWidth::CrackShare`]):
+    /// its extent along the crack less half its overlap, along the crack, with each cell it
+    /// touches that `cracked` says has cracked and that lies along the crack rather than
+    /// across it (its centroid farther along the crack than across).
+    pub fn crack_share_m(
+        &self,
+        c: usize,
+        n: [f64; 2],
+        cracked: impl Fn(usize) -> bool,
+        x: &[f64],
+        y: &[f64],
+        dx: f64,
+    ) -> f64 {
+        let t = [-n[1], n[0]];
+        let (a, b) = self.extent_m(c, t, x, y, dx);
+        let shared: f64 = self.touching[c]
+            .iter()
+            .map(|&j| j as usize)
+            .filter(|&j| cracked(j))
+            .filter(|&j| {
+                let d = [self.centroid[j][0] - self.centroid[c][0], self.centroid[j][1] - self.centroid[c][1]];
+                (d[0] * t[0] + d[1] * t[1]).abs() >= (d[0] * n[0] + d[1] * n[1]).abs()
+            })
+            .map(|j| {
+                let (aj, bj) = self.extent_m(j, t, x, y, dx);
+                (b.min(bj) - a.max(aj)).max(0.0)
+            })
+            .sum();
+        (b - a) - 0.5 * shared
+    }
+
+    /// The cells that cell c touches.
+    pub fn touching(&self, c: usize) -> &[u32] {
+        &self.touching[c]
+    }
+
+    /// The area (m² per m of thickness) of cell c.
+    pub fn area_m2(&self, c: usize, dx: f64) -> f64 {
+        self.members(c).len() as f64 * dx * dx
     }
 
     pub fn cells(&self) -> usize {
@@ -231,6 +314,36 @@ impl BandCells {
     pub fn centre(&self, c: usize) -> [f64; 2] {
         self.centres[self.centre_of[c] as usize]
     }
+}
+
+/// For each of the `cells`, the other cells one of whose particles lies within `reach` (m) of
+/// one of its own.
+fn touching_cells(x: &[f64], y: &[f64], cell_of: &[u32], cells: usize, reach: f64) -> Vec<Vec<u32>> {
+    let key = |i: usize| ((x[i] / reach).floor() as i64, (y[i] / reach).floor() as i64);
+    let mut bins: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
+    for i in (0..x.len()).filter(|&i| cell_of[i] != NO_CELL) {
+        bins.entry(key(i)).or_default().push(i as u32);
+    }
+    let mut touching = vec![Vec::new(); cells];
+    for i in (0..x.len()).filter(|&i| cell_of[i] != NO_CELL) {
+        let (bx, by) = key(i);
+        let c = cell_of[i];
+        for gy in by - 1..=by + 1 {
+            for gx in bx - 1..=bx + 1 {
+                for &j in bins.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
+                    let d = cell_of[j as usize];
+                    if d != c && (x[j as usize] - x[i]).hypot(y[j as usize] - y[i]) <= reach {
+                        touching[c as usize].push(d);
+                    }
+                }
+            }
+        }
+    }
+    for t in &mut touching {
+        t.sort_unstable();
+        t.dedup();
+    }
+    touching
 }
 
 #[cfg(test)]

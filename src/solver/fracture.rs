@@ -86,6 +86,21 @@ impl Softening {
     }
 }
 
+/// The share of the softening branch in [`lo`, `hi`] where `secant`, decreasing in it, falls to
+/// `level` (bisected to 2⁻⁶⁰ of the interval).
+fn share_at_secant(secant: impl Fn(f64) -> f64, lo: f64, hi: f64, level: f64) -> f64 {
+    let (mut lo, mut hi) = (lo, hi);
+    for _ in 0..SHARE_BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        if secant(mid) > level {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// The saw-tooth of one phase at one particle size.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SawTooth {
@@ -183,16 +198,7 @@ impl SawTooth {
                     if secant(next) >= floor {
                         break;
                     }
-                    let (mut lo, mut hi) = (last, next);
-                    for _ in 0..SHARE_BISECTIONS {
-                        let mid = 0.5 * (lo + hi);
-                        if secant(mid) > floor {
-                            lo = mid;
-                        } else {
-                            hi = mid;
-                        }
-                    }
-                    shares.push(0.5 * (lo + hi));
+                    shares.push(share_at_secant(secant, last, next, floor));
                 }
                 shares.push(next);
             }
@@ -225,6 +231,27 @@ impl SawTooth {
             }
         }
         Ok(build(0.5 * (lo + hi)))
+    }
+
+    /// This law up to its tooth `k` (the one a particle is on), then the envelope `law` of
+    /// `wider` — the same phase and strength in a wider band — from the particle's present
+    /// secant stiffness s_k on (docs/model.md §7.12): tooth k's strength moves down to `wider`'s
+    /// envelope at s_k, and the teeth after are `wider`'s of lower stiffness. Damage never
+    /// decreases and the teeth already dropped keep what they dissipated.
+    pub fn continued(&self, k: usize, wider: &SawTooth, law: Softening, youngs_pa: f64) -> SawTooth {
+        let s_k = self.stiffness[k];
+        let strength_pa = self.strength_pa[0];
+        let eps0 = strength_pa / youngs_pa;
+        let eps_u = wider.final_strain;
+        let secant = |x: f64| law.strength_share(x) * eps0 / (eps0 + x * (eps_u - eps0));
+        let at_k = (strength_pa * law.strength_share(share_at_secant(secant, 0.0, 1.0, s_k))).min(self.strength_pa[k]);
+        let j = wider.stiffness.iter().position(|&s| s < s_k).expect("a law ends at zero stiffness");
+        let mut stiffness = self.stiffness[..=k].to_vec();
+        stiffness.extend_from_slice(&wider.stiffness[j..]);
+        let mut strength = self.strength_pa[..k].to_vec();
+        strength.push(at_k);
+        strength.extend_from_slice(&wider.strength_pa[j.min(wider.teeth())..]);
+        SawTooth { stiffness, strength_pa: strength, final_strain: eps_u }
     }
 
     /// Number of teeth N.
@@ -376,6 +403,45 @@ mod tests {
         let limit_m = 2.0 * E * GF / (FT * FT) / (2.0 * law.area() * law.initial_slope());
         assert!(SawTooth::softening(law, E, FT, GF, 0.99 * limit_m, 10, NO_DROP_CAP).is_ok());
         assert!(SawTooth::softening(law, E, FT, GF, 1.01 * limit_m, 10, NO_DROP_CAP).is_err());
+    }
+
+    /// docs/model.md §7.12: a law continued on a wider band's envelope keeps the teeth already
+    /// dropped, moves the present tooth's strength down onto the wider envelope at its secant,
+    /// never raises the damage, and dissipates from there between what the narrow and the wide
+    /// law would; continued on its own envelope it is itself.
+    #[test]
+    fn a_law_continued_on_a_wider_band_keeps_its_past_and_softens_faster() {
+        for softening in [Softening::Linear, Softening::Exponential] {
+            let narrow = SawTooth::softening(softening, E, FT, GF, 1e-3, 10, NO_DROP_CAP).unwrap();
+            let wide = SawTooth::softening(softening, E, FT, GF, 3e-3, 10, NO_DROP_CAP).unwrap();
+            let same = narrow.continued(4, &narrow, softening, E);
+            assert_eq!(same.stiffness, narrow.stiffness);
+            for (a, b) in same.strength_pa.iter().zip(&narrow.strength_pa) {
+                assert!((a / b - 1.0).abs() < 1e-9, "{softening:?}: {a} against {b}");
+            }
+            for k in 1..narrow.teeth() {
+                let law = narrow.continued(k, &wide, softening, E);
+                assert_eq!(law.stiffness[..=k], narrow.stiffness[..=k], "{softening:?} k {k}: the past changed");
+                assert_eq!(law.strength_pa[..k], narrow.strength_pa[..k]);
+                assert!(law.stiffness.windows(2).all(|w| w[1] < w[0]), "{softening:?} k {k}: {:?}", law.stiffness);
+                assert!(law.strength_pa.windows(2).all(|w| w[1] < w[0]), "{softening:?} k {k}: {:?}", law.strength_pa);
+                assert_eq!(*law.stiffness.last().unwrap(), 0.0);
+                // Tooth k's peak on the wider envelope at the present secant.
+                let eps = law.strength_pa[k] / (law.stiffness[k] * E);
+                let x = (eps - FT / E) / (wide.final_strain - FT / E);
+                assert!((law.strength_pa[k] / (FT * softening.strength_share(x)) - 1.0).abs() < 1e-9);
+                let rest = law.remaining_energy_density(k, E);
+                assert!(rest < narrow.remaining_energy_density(k, E), "{softening:?} k {k}");
+                let total = law.energy_density(E) / wide.energy_density(E);
+                println!("{softening:?} continued at tooth {k}: {total:.4} of the wide law's energy");
+                assert!(rest > 0.0 && total > 0.9 && total < narrow.energy_density(E) / wide.energy_density(E));
+                // Widened after its first drop, a band dissipates the wide law's energy (measured
+                // within 0.4 %): what the first tooth dropped at the narrow width is little.
+                if k == 1 {
+                    assert!((total - 1.0).abs() < 0.01, "{softening:?}: {total}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 use ageing::Ageing;
-use band_cells::{BandCells, CellStress};
+use band_cells::{BandCells, CellStress, CellWidth};
 use crack_measures::CrackShape;
 use cracks::CrackAnalysis;
 use creep::{BasicCreep, CreepModel, KelvinChain};
@@ -285,6 +285,8 @@ pub struct FractureConfig {
     /// Centre spacing of the cells that share a crack band's damage (m; docs/model.md §7.12):
     /// `None`, every particle is its own band.
     pub band_cell_m: Option<f64>,
+    /// How a cell sets its band's width at its first crack (docs/model.md §7.12).
+    pub band_cell_width: CellWidth,
     /// The scatter of the strength over the scene (docs/model.md §7.7).
     pub scatter: StrengthScatter,
 }
@@ -474,8 +476,83 @@ struct FractureState {
     /// (its band as wide as the cell across its crack; docs/model.md §7.12).
     cells: Option<BandCells>,
     cell_law: Vec<Option<u32>>,
-    /// Each cell's band width (m), set at its first crack.
+    /// Each cell's band width (m), set at its first crack, and its crack's normal.
     cell_width_m: Vec<f64>,
+    cell_normal: Vec<[f64; 2]>,
+}
+
+impl FractureState {
+    /// The band width (m) of cell c at its first crack, of normal `normal` (docs/model.md
+    /// §7.12): as `config.band_cell_width` says, at most the widest band checked at setup.
+    fn cell_band_m(&self, c: usize, normal: [f64; 2], particles: &ParticleSet, config: &FractureConfig) -> f64 {
+        let cells = self.cells.as_ref().expect("cells");
+        let (x, y, dx) = (&particles.x[..], &particles.y[..], particles.dx);
+        match config.band_cell_width {
+            CellWidth::NormalSpread => cells.width_m(c, normal, x, y, dx),
+            CellWidth::CrackShare => {
+                let widest = widest_cell_band_m(config, dx);
+                let share = cells.crack_share_m(c, normal, |j| self.cell_law[j].is_some(), x, y, dx);
+                let area = cells.area_m2(c, dx);
+                if share * widest <= area {
+                    widest
+                } else {
+                    area / share
+                }
+            }
+        }
+    }
+
+    /// After cell c's first crack, the cracked cells it touches along their cracks share their
+    /// length with it: each whose band is now wider continues its softening on the wider
+    /// band's envelope from the tooth it is on (docs/model.md §7.12, [`SawTooth::continued`]).
+    fn widen_touching(
+        &mut self,
+        c: usize,
+        particles: &ParticleSet,
+        config: &FractureConfig,
+        materials: &[PhaseMaterial],
+        strength_pa: &mut [Option<f64>],
+    ) {
+        let touching: Vec<usize> =
+            self.cells.as_ref().expect("cells").touching(c).iter().map(|&j| j as usize).collect();
+        for j in touching {
+            let Some(old) = self.cell_law[j] else { continue };
+            let h = self.cell_band_m(j, self.cell_normal[j], particles, config);
+            if h <= self.cell_width_m[j] {
+                continue;
+            }
+            let members = self.cells.as_ref().expect("cells").members(j);
+            let Some(k) =
+                members.iter().filter(|&&i| strength_pa[i as usize].is_some()).map(|&i| self.tooth[i as usize]).max()
+            else {
+                continue;
+            };
+            let first = members[0] as usize;
+            let old_law = &self.laws[old as usize];
+            let wider = config
+                .band_law(&materials[first], old_law.strength_pa[0], h)
+                .expect("no cell is wider than the band checked at setup");
+            let law = old_law.continued(k as usize, &wider, config.softening, materials[first].youngs_modulus_pa);
+            self.laws.push(law);
+            let index = u32::try_from(self.laws.len() - 1).expect("fewer than 2³² laws");
+            let law = &self.laws[index as usize];
+            for &i in members {
+                let i = i as usize;
+                if strength_pa[i].is_some() {
+                    self.law_of[i] = Some(index);
+                    strength_pa[i] = Some(law.strength_pa[self.tooth[i] as usize]);
+                }
+            }
+            self.cell_law[j] = Some(index);
+            self.cell_width_m[j] = h;
+        }
+    }
+}
+
+/// The widest band a cell of §7.12 can have (every point lies within one spacing of its
+/// centre), checked for a snap-back at setup.
+fn widest_cell_band_m(config: &FractureConfig, dx_m: f64) -> f64 {
+    2.0 * config.band_cell_m.expect("cells have a spacing") + dx_m
 }
 
 /// The SPH gradient spreads a one-particle band's opening over about this many spacings: on
@@ -1337,14 +1414,8 @@ impl Simulation {
                     if let Some(c) = fracture.cells.as_ref().and_then(|cells| cells.cell_of(i)) {
                         // A cell's first crack sets its band's width across the crack.
                         if fracture.cell_law[c].is_none() {
-                            let cells = fracture.cells.as_ref().expect("cells");
-                            let h = cells.width_m(
-                                c,
-                                cell_stress[c].normal,
-                                &self.particles.x,
-                                &self.particles.y,
-                                self.particles.dx,
-                            );
+                            let normal = cell_stress[c].normal;
+                            let h = fracture.cell_band_m(c, normal, &self.particles, &self.config.fracture);
                             let base = &fracture.laws[fracture.law_of[i].expect("breakable") as usize];
                             let law = self
                                 .config
@@ -1353,8 +1424,19 @@ impl Simulation {
                                 .expect("no cell is wider than the band checked at setup");
                             fracture.laws.push(law);
                             fracture.cell_width_m[c] = h;
+                            fracture.cell_normal[c] = normal;
                             fracture.cell_law[c] =
                                 Some(u32::try_from(fracture.laws.len() - 1).expect("fewer than 2³² laws"));
+                            if self.config.fracture.band_cell_width == CellWidth::CrackShare {
+                                let materials = &self.materials;
+                                fracture.widen_touching(
+                                    c,
+                                    &self.particles,
+                                    &self.config.fracture,
+                                    materials,
+                                    &mut self.strength_pa,
+                                );
+                            }
                         }
                         fracture.law_of[i] = fracture.cell_law[c];
                     }
@@ -1482,6 +1564,7 @@ fn fracture_state(
             &particles.y[..n],
             &group_of,
             spacing,
+            config.dx_m,
             config.meso.seed ^ CELL_STREAM,
         )),
         _ => None,
@@ -1490,7 +1573,7 @@ fn fracture_state(
         // Until it cracks a cell holds the mean strength of its particles: a law whose first
         // tooth's strength alone is read, built for the widest band a cell can have (every
         // point lies within one spacing of its centre) so that a snap-back is refused here.
-        let widest_m = 2.0 * config.fracture.band_cell_m.expect("cells have a spacing") + config.dx_m;
+        let widest_m = widest_cell_band_m(&config.fracture, config.dx_m);
         // Cells of one phase, stiffness and mean strength share their law.
         let mut shared: HashMap<(u32, u64), u32> = HashMap::new();
         for c in 0..cells.cells() {
@@ -1523,6 +1606,7 @@ fn fracture_state(
     }
     let cell_law = vec![None; cells.as_ref().map_or(0, BandCells::cells)];
     let cell_width_m = vec![0.0; cell_law.len()];
+    let cell_normal = vec![[1.0, 0.0]; cell_law.len()];
     Ok(FractureState {
         laws,
         law_of,
@@ -1532,5 +1616,6 @@ fn fracture_state(
         cells,
         cell_law,
         cell_width_m,
+        cell_normal,
     })
 }
