@@ -195,13 +195,18 @@ impl BandCells {
         BandCells { centres, centre_of, cell_of, start, members, touching, centroid }
     }
 
+    /// The lowest and highest projection (m) of cell c's particles on the unit vector `t`.
+    fn projections_m(&self, c: usize, t: [f64; 2], x: &[f64], y: &[f64]) -> (f64, f64) {
+        self.members(c).iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+            let s = x[i as usize] * t[0] + y[i as usize] * t[1];
+            (lo.min(s), hi.max(s))
+        })
+    }
+
     /// The extent (m) of cell c along the unit vector `t`, each particle standing for its
     /// cell of side dx.
     fn extent_m(&self, c: usize, t: [f64; 2], x: &[f64], y: &[f64], dx: f64) -> (f64, f64) {
-        let (lo, hi) = self.members(c).iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
-            let s = x[i as usize] * t[0] + y[i as usize] * t[1];
-            (lo.min(s), hi.max(s))
-        });
+        let (lo, hi) = self.projections_m(c, t, x, y);
         (lo - 0.5 * dx, hi + 0.5 * dx)
     }
 
@@ -302,11 +307,7 @@ impl BandCells {
     /// The width of cell c across its crack (normal `n`): the spread of its members along n
     /// plus one spacing, each particle standing for its cell of side dx (m).
     pub fn width_m(&self, c: usize, n: [f64; 2], x: &[f64], y: &[f64], dx: f64) -> f64 {
-        let members = self.members(c);
-        let (lo, hi) = members.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
-            let s = x[i as usize] * n[0] + y[i as usize] * n[1];
-            (lo.min(s), hi.max(s))
-        });
+        let (lo, hi) = self.projections_m(c, n, x, y);
         hi - lo + dx
     }
 
