@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use crate::solver::ageing::Ageing;
+use crate::solver::band_cells::{Band, CellBand};
 use crate::solver::creep::BasicCreep;
 use crate::solver::diffusion::{DiffusionError, DiffusionOptions, DiffusivityModel, SurfaceExchange};
 use crate::solver::environment::{Environment, HumidityRecord, Tide};
@@ -390,8 +391,10 @@ impl Preset {
                 teeth: s.cracks.teeth as usize,
                 softening: s.cracks.softening,
                 max_tooth_drop: s.cracks.max_tooth_drop,
-                band_cell_m: s.cracks.band_cell_mm.map(|mm| M_PER_MM * mm),
-                band_cell_width: s.cracks.band_cell_width,
+                band: match s.cracks.band_cell_mm {
+                    None => Band::Particle,
+                    Some(mm) => Band::Cells(CellBand { spacing_m: M_PER_MM * mm, width: s.cracks.band_cell_width }),
+                },
                 scatter: StrengthScatter {
                     cov: s.cracks.strength_cov,
                     correlation_m: M_PER_MM * s.cracks.strength_correlation_mm,

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use super::mechanics::{max_principal, Mechanics};
+use super::neighbours::NeighbourList;
 
 /// Candidates tried around each active centre before it is retired (Bridson 2007): 30 leaves
 /// few gaps wider than the spacing.
@@ -41,15 +42,43 @@ pub enum CellWidth {
     CrackShare,
 }
 
+/// Where a crack band's damage lives (docs/model.md §7.1, §7.12).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Band {
+    /// Every particle is its own band, dx wide.
+    #[default]
+    Particle,
+    /// The cells of a random tessellation share it.
+    Cells(CellBand),
+}
+
+/// The cells of §7.12: their size and how each sets its band's width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellBand {
+    /// Least distance between two cells' centres (m).
+    pub spacing_m: f64,
+    pub width: CellWidth,
+}
+
+impl CellBand {
+    /// The widest band a cell can have (every point lies within one spacing of its centre),
+    /// checked for a snap-back at setup and the cap on every cell's width.
+    pub fn widest_m(&self, dx_m: f64) -> f64 {
+        2.0 * self.spacing_m + dx_m
+    }
+}
+
 /// The cells, and which particles each holds.
 pub struct BandCells {
+    band: CellBand,
     centres: Vec<[f64; 2]>,
     /// The centre of each cell.
     centre_of: Vec<u32>,
     cell_of: Vec<u32>,
     start: Vec<usize>,
     members: Vec<u32>,
-    /// The cells each cell touches, and the mean position of each cell's particles (m).
+    /// The cells each cell touches (found only for [`CellWidth::CrackShare`], which reads
+    /// them), and the mean position of each cell's particles (m).
     touching: Vec<Vec<u32>>,
     centroid: Vec<[f64; 2]>,
 }
@@ -116,7 +145,8 @@ fn poisson_disc(lo: [f64; 2], hi: [f64; 2], spacing: f64, seed: u64) -> Vec<[f64
 impl BandCells {
     /// The cells of the particles at (`x`, `y`) (m) whose `group` is `Some` (the breakable ones):
     /// each goes to its nearest centre, and a centre's particles of one group make one cell.
-    pub fn new(x: &[f64], y: &[f64], group: &[Option<u32>], spacing_m: f64, dx_m: f64, seed: u64) -> Self {
+    pub fn new(x: &[f64], y: &[f64], group: &[Option<u32>], band: CellBand, dx_m: f64, seed: u64) -> Self {
+        let spacing_m = band.spacing_m;
         let n = x.len();
         let pad = 2.0 * spacing_m;
         let lo = [
@@ -191,8 +221,35 @@ impl BandCells {
                 [sum[0] / m.len() as f64, sum[1] / m.len() as f64]
             })
             .collect();
-        let touching = touching_cells(x, y, &cell_of, cells, TOUCH_DX * dx_m);
-        BandCells { centres, centre_of, cell_of, start, members, touching, centroid }
+        let touching = match band.width {
+            CellWidth::NormalSpread => vec![Vec::new(); cells],
+            CellWidth::CrackShare => touching_cells(x, y, &cell_of, cells, TOUCH_DX * dx_m),
+        };
+        BandCells { band, centres, centre_of, cell_of, start, members, touching, centroid }
+    }
+
+    /// Their size and width rule.
+    pub fn band(&self) -> CellBand {
+        self.band
+    }
+
+    /// Cell c's band width (m) across a crack of normal `n` at its first crack (docs/model.md
+    /// §7.12), as the width rule says, `cracked` saying which cells have cracked before it:
+    /// at most [`CellBand::widest_m`].
+    pub fn band_m(&self, c: usize, n: [f64; 2], cracked: impl Fn(usize) -> bool, x: &[f64], y: &[f64], dx: f64) -> f64 {
+        match self.band.width {
+            CellWidth::NormalSpread => self.width_m(c, n, x, y, dx),
+            CellWidth::CrackShare => {
+                let widest = self.band.widest_m(dx);
+                let share = self.crack_share_m(c, n, cracked, x, y, dx);
+                let area = self.area_m2(c, dx);
+                if share * widest <= area {
+                    widest
+                } else {
+                    area / share
+                }
+            }
+        }
     }
 
     /// The lowest and highest projection (m) of cell c's particles on the unit vector `t`.
@@ -214,7 +271,7 @@ impl BandCells {
     /// its extent along the crack less half its overlap, along the crack, with each cell it
     /// touches that `cracked` says has cracked and that lies along the crack rather than
     /// across it (its centroid farther along the crack than across).
-    pub fn crack_share_m(
+    fn crack_share_m(
         &self,
         c: usize,
         n: [f64; 2],
@@ -247,7 +304,7 @@ impl BandCells {
     }
 
     /// The area (m² per m of thickness) of cell c.
-    pub fn area_m2(&self, c: usize, dx: f64) -> f64 {
+    fn area_m2(&self, c: usize, dx: f64) -> f64 {
         self.members(c).len() as f64 * dx * dx
     }
 
@@ -306,7 +363,7 @@ impl BandCells {
 
     /// The width of cell c across its crack (normal `n`): the spread of its members along n
     /// plus one spacing, each particle standing for its cell of side dx (m).
-    pub fn width_m(&self, c: usize, n: [f64; 2], x: &[f64], y: &[f64], dx: f64) -> f64 {
+    fn width_m(&self, c: usize, n: [f64; 2], x: &[f64], y: &[f64], dx: f64) -> f64 {
         let (lo, hi) = self.projections_m(c, n, x, y);
         hi - lo + dx
     }
@@ -320,23 +377,13 @@ impl BandCells {
 /// For each of the `cells`, the other cells one of whose particles lies within `reach` (m) of
 /// one of its own.
 fn touching_cells(x: &[f64], y: &[f64], cell_of: &[u32], cells: usize, reach: f64) -> Vec<Vec<u32>> {
-    let key = |i: usize| ((x[i] / reach).floor() as i64, (y[i] / reach).floor() as i64);
-    let mut bins: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
-    for i in (0..x.len()).filter(|&i| cell_of[i] != NO_CELL) {
-        bins.entry(key(i)).or_default().push(i as u32);
-    }
+    let near = NeighbourList::build(x, y, reach);
     let mut touching = vec![Vec::new(); cells];
-    for i in (0..x.len()).filter(|&i| cell_of[i] != NO_CELL) {
-        let (bx, by) = key(i);
-        let c = cell_of[i];
-        for gy in by - 1..=by + 1 {
-            for gx in bx - 1..=bx + 1 {
-                for &j in bins.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
-                    let d = cell_of[j as usize];
-                    if d != c && (x[j as usize] - x[i]).hypot(y[j as usize] - y[i]) <= reach {
-                        touching[c as usize].push(d);
-                    }
-                }
+    for (i, &c) in cell_of.iter().enumerate().filter(|&(_, &c)| c != NO_CELL) {
+        for &j in near.of(i) {
+            let d = cell_of[j as usize];
+            if d != NO_CELL && d != c {
+                touching[c as usize].push(d);
             }
         }
     }
@@ -368,5 +415,47 @@ mod tests {
                 assert!(nearest <= 1.2 * spacing, "a gap of {nearest} at {g:?}");
             }
         }
+    }
+
+    /// Two cells touch exactly where a brute-force search over their particles finds a pair
+    /// within reach, and the width rule that reads no neighbours finds none.
+    #[test]
+    fn cells_touch_where_two_of_their_particles_are_neighbours() {
+        let dx = 0.5e-3;
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for gy in 0..30 {
+            for gx in 0..40 {
+                x.push(gx as f64 * dx);
+                y.push(gy as f64 * dx);
+            }
+        }
+        // Two groups (a phase boundary down the middle) and a column that never fails.
+        let group: Vec<Option<u32>> = x
+            .iter()
+            .map(|&px| if (px - 10e-3).abs() < 0.1 * dx { None } else { Some(u32::from(px > 10e-3)) })
+            .collect();
+        let band = CellBand { spacing_m: 2e-3, width: CellWidth::CrackShare };
+        let cells = BandCells::new(&x, &y, &group, band, dx, 5);
+        let reach = TOUCH_DX * dx;
+        for c in 0..cells.cells() {
+            let mut brute: Vec<u32> = (0..cells.cells())
+                .filter(|&d| d != c)
+                .filter(|&d| {
+                    cells.members(c).iter().any(|&i| {
+                        cells.members(d).iter().any(|&j| {
+                            let (i, j) = (i as usize, j as usize);
+                            (x[i] - x[j]).hypot(y[i] - y[j]) < reach
+                        })
+                    })
+                })
+                .map(|d| d as u32)
+                .collect();
+            brute.sort_unstable();
+            assert_eq!(cells.touching(c), &brute[..], "cell {c}");
+        }
+        assert!((0..cells.cells()).any(|c| !cells.touching(c).is_empty()));
+        let spread = BandCells::new(&x, &y, &group, CellBand { width: CellWidth::NormalSpread, ..band }, dx, 5);
+        assert!((0..spread.cells()).all(|c| spread.touching(c).is_empty()));
+        assert_eq!(spread.cells(), cells.cells());
     }
 }

@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 use ageing::Ageing;
-use band_cells::{BandCells, CellStress, CellWidth};
+use band_cells::{Band, BandCells, CellStress, CellWidth};
 use crack_measures::CrackShape;
 use cracks::CrackAnalysis;
 use creep::{BasicCreep, CreepModel, KelvinChain};
@@ -282,11 +282,9 @@ pub struct FractureConfig {
     /// The largest share of its stress a particle loses in one tooth's drop before its last
     /// (docs/model.md §7.10; 1: the N teeth of the cubic spacing only).
     pub max_tooth_drop: f64,
-    /// Centre spacing of the cells that share a crack band's damage (m; docs/model.md §7.12):
-    /// `None`, every particle is its own band.
-    pub band_cell_m: Option<f64>,
-    /// How a cell sets its band's width at its first crack (docs/model.md §7.12).
-    pub band_cell_width: CellWidth,
+    /// Where the crack band's damage lives: each particle, or cells of a width in mm
+    /// (docs/model.md §7.12).
+    pub band: Band,
     /// The scatter of the strength over the scene (docs/model.md §7.7).
     pub scatter: StrengthScatter,
 }
@@ -482,24 +480,12 @@ struct FractureState {
 }
 
 impl FractureState {
-    /// The band width (m) of cell c at its first crack, of normal `normal` (docs/model.md
-    /// §7.12): as `config.band_cell_width` says, at most the widest band checked at setup.
-    fn cell_band_m(&self, c: usize, normal: [f64; 2], particles: &ParticleSet, config: &FractureConfig) -> f64 {
+    /// The band width (m) of cell c at its first crack, of normal `normal`, the cells cracked
+    /// so far read from their laws (docs/model.md §7.12, [`BandCells::band_m`]).
+    fn cell_band_m(&self, c: usize, normal: [f64; 2], particles: &ParticleSet) -> f64 {
         let cells = self.cells.as_ref().expect("cells");
-        let (x, y, dx) = (&particles.x[..], &particles.y[..], particles.dx);
-        match config.band_cell_width {
-            CellWidth::NormalSpread => cells.width_m(c, normal, x, y, dx),
-            CellWidth::CrackShare => {
-                let widest = widest_cell_band_m(config, dx);
-                let share = cells.crack_share_m(c, normal, |j| self.cell_law[j].is_some(), x, y, dx);
-                let area = cells.area_m2(c, dx);
-                if share * widest <= area {
-                    widest
-                } else {
-                    area / share
-                }
-            }
-        }
+        let cracked = |j: usize| self.cell_law[j].is_some();
+        cells.band_m(c, normal, cracked, &particles.x, &particles.y, particles.dx)
     }
 
     /// After cell c's first crack, the cracked cells it touches along their cracks share their
@@ -517,7 +503,7 @@ impl FractureState {
             self.cells.as_ref().expect("cells").touching(c).iter().map(|&j| j as usize).collect();
         for j in touching {
             let Some(old) = self.cell_law[j] else { continue };
-            let h = self.cell_band_m(j, self.cell_normal[j], particles, config);
+            let h = self.cell_band_m(j, self.cell_normal[j], particles);
             if h <= self.cell_width_m[j] {
                 continue;
             }
@@ -547,12 +533,6 @@ impl FractureState {
             self.cell_width_m[j] = h;
         }
     }
-}
-
-/// The widest band a cell of §7.12 can have (every point lies within one spacing of its
-/// centre), checked for a snap-back at setup.
-fn widest_cell_band_m(config: &FractureConfig, dx_m: f64) -> f64 {
-    2.0 * config.band_cell_m.expect("cells have a spacing") + dx_m
 }
 
 /// The SPH gradient spreads a one-particle band's opening over about this many spacings: on
@@ -1415,7 +1395,7 @@ impl Simulation {
                         // A cell's first crack sets its band's width across the crack.
                         if fracture.cell_law[c].is_none() {
                             let normal = cell_stress[c].normal;
-                            let h = fracture.cell_band_m(c, normal, &self.particles, &self.config.fracture);
+                            let h = fracture.cell_band_m(c, normal, &self.particles);
                             let base = &fracture.laws[fracture.law_of[i].expect("breakable") as usize];
                             let law = self
                                 .config
@@ -1427,7 +1407,11 @@ impl Simulation {
                             fracture.cell_normal[c] = normal;
                             fracture.cell_law[c] =
                                 Some(u32::try_from(fracture.laws.len() - 1).expect("fewer than 2³² laws"));
-                            if self.config.fracture.band_cell_width == CellWidth::CrackShare {
+                            let widens = fracture
+                                .cells
+                                .as_ref()
+                                .is_some_and(|cells| cells.band().width == CellWidth::CrackShare);
+                            if widens {
                                 let materials = &self.materials;
                                 fracture.widen_touching(
                                     c,
@@ -1558,12 +1542,12 @@ fn fracture_state(
         };
         law_of.push(Some(u32::try_from(index).expect("fewer than 2³² softening laws")));
     }
-    let cells = match (config.fracture.model, config.fracture.band_cell_m) {
-        (CrackModel::CrackBand, Some(spacing)) => Some(BandCells::new(
+    let cells = match (config.fracture.model, config.fracture.band) {
+        (CrackModel::CrackBand, Band::Cells(band)) => Some(BandCells::new(
             &particles.x[..n],
             &particles.y[..n],
             &group_of,
-            spacing,
+            band,
             config.dx_m,
             config.meso.seed ^ CELL_STREAM,
         )),
@@ -1573,7 +1557,7 @@ fn fracture_state(
         // Until it cracks a cell holds the mean strength of its particles: a law whose first
         // tooth's strength alone is read, built for the widest band a cell can have (every
         // point lies within one spacing of its centre) so that a snap-back is refused here.
-        let widest_m = widest_cell_band_m(&config.fracture, config.dx_m);
+        let widest_m = cells.band().widest_m(config.dx_m);
         // Cells of one phase, stiffness and mean strength share their law.
         let mut shared: HashMap<(u32, u64), u32> = HashMap::new();
         for c in 0..cells.cells() {
