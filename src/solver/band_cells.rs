@@ -43,10 +43,9 @@ pub enum CellWidth {
 }
 
 /// Where a crack band's damage lives (docs/model.md §7.1, §7.12).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Band {
     /// Every particle is its own band, dx wide.
-    #[default]
     Particle,
     /// The cells of a random tessellation share it.
     Cells(CellBand),

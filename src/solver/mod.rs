@@ -34,7 +34,7 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 use ageing::Ageing;
-use band_cells::{Band, BandCells, CellStress, CellWidth};
+use band_cells::{Band, BandCells, CellStress};
 use crack_measures::CrackShape;
 use cracks::CrackAnalysis;
 use creep::{BasicCreep, CreepModel, KelvinChain};
@@ -491,6 +491,8 @@ impl FractureState {
     /// After cell c's first crack, the cracked cells it touches along their cracks share their
     /// length with it: each whose band is now wider continues its softening on the wider
     /// band's envelope from the tooth it is on (docs/model.md §7.12, [`SawTooth::continued`]).
+    /// Under the normal spread a cell's width reads no other cell and no cell has touching
+    /// cells, so nothing widens.
     fn widen_touching(
         &mut self,
         c: usize,
@@ -1407,20 +1409,14 @@ impl Simulation {
                             fracture.cell_normal[c] = normal;
                             fracture.cell_law[c] =
                                 Some(u32::try_from(fracture.laws.len() - 1).expect("fewer than 2³² laws"));
-                            let widens = fracture
-                                .cells
-                                .as_ref()
-                                .is_some_and(|cells| cells.band().width == CellWidth::CrackShare);
-                            if widens {
-                                let materials = &self.materials;
-                                fracture.widen_touching(
-                                    c,
-                                    &self.particles,
-                                    &self.config.fracture,
-                                    materials,
-                                    &mut self.strength_pa,
-                                );
-                            }
+                            let materials = &self.materials;
+                            fracture.widen_touching(
+                                c,
+                                &self.particles,
+                                &self.config.fracture,
+                                materials,
+                                &mut self.strength_pa,
+                            );
                         }
                         fracture.law_of[i] = fracture.cell_law[c];
                     }
