@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Where a D1 run's crack skeleton lies: at the ITZ, in the mortar near the drying surface, or in
+the mortar inside (docs/model.md §7.12).
+
+    python3 scripts/skeleton_split.py EXPORT.csv DX_MM [EXPORT.csv DX_MM ...]
+
+Each EXPORT.csv is a final step written by `workbench ... --export DIR` (lattice angle 0). The
+damaged particles (damage > 0) are thinned by the Zhang & Suen (1984) thinning as
+src/solver/cracks.rs does it (re-implemented here to split its length; its total is the
+summary's crack_length_mm with the cracks under 1 mm added) and by scikit-image's
+`skeletonize`. Each skeleton pixel carries the length src/solver/cracks.rs gives it (half of
+each side link, half of each diagonal link no side pair carries) and the phase of its particle.
+Where a run is finer than BLOCK_MM (0.5 mm), its damaged set is also binned on square blocks of
+that size (a block damaged where any, or half, of its particles are) and thinned there: the
+skeleton drawn with a ruler in mm instead of the lattice's.
+"""
+import sys
+
+import numpy as np
+import pandas as pd
+from skimage.morphology import skeletonize
+
+# Ring neighbours P2 ... P9 clockwise from north, as Zhang & Suen number them (row, column).
+RING = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
+PHASES = {0: "mortar", 1: "itz", 2: "aggregate"}
+SURFACE_BAND_MM = 2.0  # as crack_measures::SURFACE_BAND_M
+BLOCK_MM = 0.5  # the seed's spacing
+
+
+def ring(padded):
+    h, w = padded.shape[0] - 2, padded.shape[1] - 2
+    return [padded[1 + a : 1 + a + h, 1 + b : 1 + b + w] for a, b in RING]
+
+
+def zhang_suen(image):
+    on = np.pad(image.astype(bool), 1)
+    while True:
+        changed = False
+        for sub_pass in (0, 1):
+            p = ring(on)
+            centre = on[1:-1, 1:-1]
+            b = sum(x.astype(int) for x in p)
+            a = sum(((~p[k]) & p[(k + 1) % 8]).astype(int) for k in range(8))
+            p2, p4, p6, p8 = p[0], p[2], p[4], p[6]
+            side = ~(p4 & p6 & (p2 | p8)) if sub_pass == 0 else ~(p2 & p8 & (p4 | p6))
+            remove = centre & (b >= 2) & (b <= 6) & (a == 1) & side
+            if remove.any():
+                changed = True
+                on = on.copy()
+                on[1:-1, 1:-1] = centre & ~remove
+        if not changed:
+            return on[1:-1, 1:-1]
+
+
+def pixel_lengths(skeleton, pitch):
+    p = ring(np.pad(skeleton, 1))
+    length = np.zeros(skeleton.shape)
+    for k in range(8):
+        if k % 2 == 0:
+            length += (skeleton & p[k]) * 0.5 * pitch
+        else:
+            length += (skeleton & p[k] & ~p[k - 1] & ~p[(k + 1) % 8]) * 0.5 * np.sqrt(2) * pitch
+    return length
+
+
+def split(csv, dx):
+    d = pd.read_csv(csv)
+    u = np.round(d.x_mm.values / dx).astype(int)
+    v = np.round(d.y_mm.values / dx).astype(int)
+    u -= u.min()
+    v -= v.min()
+    damaged = np.zeros((v.max() + 1, u.max() + 1), bool)
+    damaged[v[d.damage.values > 0], u[d.damage.values > 0]] = True
+    owner = -np.ones(damaged.shape, int)
+    owner[v, u] = np.arange(len(d))
+    radius = np.hypot(d.x_mm.values, d.y_mm.values).max() + 0.5 * dx
+    rows = {}
+    block = int(round(BLOCK_MM / dx))
+    if block > 1:
+        bu, bv = u // block, v // block
+        hits = np.zeros((bv.max() + 1, bu.max() + 1))
+        count = np.zeros_like(hits)
+        np.add.at(hits, (bv, bu), d.damage.values > 0)
+        np.add.at(count, (bv, bu), 1)
+        for rule, image in (("any", hits > 0), ("half", hits >= 0.5 * np.maximum(count, 1))):
+            total = pixel_lengths(zhang_suen(image), block * dx).sum()
+            rows[f"zhang_suen on {BLOCK_MM} mm blocks ({rule})"] = {"total": total}
+    for name, skeleton in (("zhang_suen", zhang_suen(damaged)), ("skimage", skeletonize(damaged))):
+        length = pixel_lengths(skeleton, dx)
+        y, x = np.nonzero(skeleton)
+        part, ll = owner[y, x], length[y, x]
+        phase = d.phase.values[part]
+        near_surface = np.hypot(d.x_mm.values[part], d.y_mm.values[part]) > radius - SURFACE_BAND_MM
+        rows[name] = {
+            "total": ll.sum(),
+            "itz": ll[phase == 1].sum(),
+            "mortar_surface": ll[(phase == 0) & near_surface].sum(),
+            "mortar_inside": ll[(phase == 0) & ~near_surface].sum(),
+            "other": ll[(phase != 0) & (phase != 1)].sum(),
+        }
+    return rows
+
+
+def main(args):
+    if len(args) < 2 or len(args) % 2:
+        sys.exit(__doc__)
+    print("run, thinning, total, ITZ, mortar within 2 mm of the surface, mortar inside, other (mm)")
+    for csv, dx in zip(args[::2], args[1::2]):
+        for name, r in split(csv, float(dx)).items():
+            parts = [r.get(k) for k in ("itz", "mortar_surface", "mortar_inside", "other")]
+            print(f"{csv}, {name}, {r['total']:.0f}, " + ", ".join("" if x is None else f"{x:.0f}" for x in parts))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
