@@ -5,26 +5,31 @@ the mortar inside (docs/model.md §7.12).
     python3 scripts/skeleton_split.py EXPORT.csv DX_MM [EXPORT.csv DX_MM ...]
 
 Each EXPORT.csv is a final step written by `workbench ... --export DIR` (lattice angle 0). The
-damaged particles (damage > 0) are thinned by the Zhang & Suen (1984) thinning as
-src/solver/cracks.rs does it (re-implemented here to split its length; its total is the
-summary's crack_length_mm with the cracks under 1 mm added) and by scikit-image's
-`skeletonize`. Each skeleton pixel carries the length src/solver/cracks.rs gives it (half of
+damaged particles (damage > 0) are thinned by scikit-image's `thin`, Guo & Hall's (1989)
+thinning A1 that src/solver/cracks.rs implements (its total is the summary's crack_length_mm
+with the cracks under 1 mm added); by the Zhang & Suen (1984) thinning src/solver/cracks.rs used
+before (re-implemented here); and by scikit-image's `skeletonize`. Each skeleton pixel carries the length src/solver/cracks.rs gives it (half of
 each side link, half of each diagonal link no side pair carries) and the phase of its particle.
 Where a run is finer than BLOCK_MM (0.5 mm), its damaged set is also binned on square blocks of
-that size (a block damaged where any, or half, of its particles are) and thinned there: the
-skeleton drawn with a ruler in mm instead of the lattice's.
+that size (a block damaged where any, or half, of its particles are) and thinned there by
+Guo & Hall: the skeleton drawn with a ruler in mm instead of the lattice's.
 """
 import sys
 
 import numpy as np
 import pandas as pd
-from skimage.morphology import skeletonize
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+from skimage.morphology import skeletonize, thin
 
 # Ring neighbours P2 ... P9 clockwise from north, as Zhang & Suen number them (row, column).
 RING = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 PHASES = {0: "mortar", 1: "itz", 2: "aggregate"}
 SURFACE_BAND_MM = 2.0  # as crack_measures::SURFACE_BAND_M
 BLOCK_MM = 0.5  # the seed's spacing
+ADJACENCY_MM = 0.75  # cracks.adjacency_mm's default
+MIN_LENGTH_MM = 1.0  # cracks.min_length_mm's default
 
 
 def ring(padded):
@@ -74,6 +79,13 @@ def split(csv, dx):
     owner = -np.ones(damaged.shape, int)
     owner[v, u] = np.arange(len(d))
     radius = np.hypot(d.x_mm.values, d.y_mm.values).max() + 0.5 * dx
+    # The cracks: damaged particles joined within the adjacency (never below 1.5 dx).
+    hit = np.flatnonzero(d.damage.values > 0)
+    pairs = cKDTree(np.c_[d.x_mm.values[hit], d.y_mm.values[hit]]).query_pairs(
+        max(ADJACENCY_MM, 1.5 * dx) * (1 + 1e-9), output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(hit), len(hit)))
+    crack_of = -np.ones(len(d), int)
+    crack_of[hit] = connected_components(graph, directed=False)[1]
     rows = {}
     block = int(round(BLOCK_MM / dx))
     if block > 1:
@@ -83,16 +95,22 @@ def split(csv, dx):
         np.add.at(hits, (bv, bu), d.damage.values > 0)
         np.add.at(count, (bv, bu), 1)
         for rule, image in (("any", hits > 0), ("half", hits >= 0.5 * np.maximum(count, 1))):
-            total = pixel_lengths(zhang_suen(image), block * dx).sum()
-            rows[f"zhang_suen on {BLOCK_MM} mm blocks ({rule})"] = {"total": total}
-    for name, skeleton in (("zhang_suen", zhang_suen(damaged)), ("skimage", skeletonize(damaged))):
+            total = pixel_lengths(thin(image), block * dx).sum()
+            rows[f"guo_hall on {BLOCK_MM} mm blocks ({rule})"] = {"total": total}
+    for name, skeleton in (
+        ("guo_hall", thin(damaged)),
+        ("zhang_suen", zhang_suen(damaged)),
+        ("skeletonize", skeletonize(damaged)),
+    ):
         length = pixel_lengths(skeleton, dx)
         y, x = np.nonzero(skeleton)
         part, ll = owner[y, x], length[y, x]
         phase = d.phase.values[part]
         near_surface = np.hypot(d.x_mm.values[part], d.y_mm.values[part]) > radius - SURFACE_BAND_MM
+        per_crack = np.bincount(crack_of[part], weights=ll)
         rows[name] = {
             "total": ll.sum(),
+            "counted": per_crack[per_crack >= MIN_LENGTH_MM * (1 - 1e-9)].sum(),
             "itz": ll[phase == 1].sum(),
             "mortar_surface": ll[(phase == 0) & near_surface].sum(),
             "mortar_inside": ll[(phase == 0) & ~near_surface].sum(),
@@ -104,11 +122,12 @@ def split(csv, dx):
 def main(args):
     if len(args) < 2 or len(args) % 2:
         sys.exit(__doc__)
-    print("run, thinning, total, ITZ, mortar within 2 mm of the surface, mortar inside, other (mm)")
+    print("run, thinning, total, ITZ, mortar within 2 mm of the surface, mortar inside, other, "
+          "in cracks of at least 1 mm (the summary's crack_length_mm) (mm)")
     for csv, dx in zip(args[::2], args[1::2]):
         for name, r in split(csv, float(dx)).items():
-            parts = [r.get(k) for k in ("itz", "mortar_surface", "mortar_inside", "other")]
-            print(f"{csv}, {name}, {r['total']:.0f}, " + ", ".join("" if x is None else f"{x:.0f}" for x in parts))
+            parts = [r.get(k) for k in ("itz", "mortar_surface", "mortar_inside", "other", "counted")]
+            print(f"{csv}, {name}, {r['total']:.1f}, " + ", ".join("" if x is None else f"{x:.1f}" for x in parts))
 
 
 if __name__ == "__main__":

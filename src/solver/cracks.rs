@@ -194,8 +194,10 @@ pub fn analyse(
     analysis
 }
 
-/// The skeleton of the failed particles on their lattice (Zhang & Suen 1984 thinning, which
-/// keeps the set's connectivity and its end points), and the length each skeleton particle
+/// The skeleton of the failed particles on their lattice (Guo & Hall's 1989 two-sub-pass
+/// thinning A1, which keeps the set's connectivity and its end points, and thins a staircase,
+/// a crack that runs diagonally through side neighbours, to its diagonal where Zhang & Suen's
+/// 1984 thinning ate it from its ends), and the length each skeleton particle
 /// contributes: half of each link to a skeleton neighbour, dx across a side, √2 dx across a
 /// corner unless the two side neighbours between them carry the link already.
 fn skeleton_of(particles: &ParticleSet, failed: &[u32]) -> Skeleton {
@@ -219,7 +221,7 @@ fn skeleton_of(particles: &ParticleSet, failed: &[u32]) -> Skeleton {
         on[cy * w + cx] = true;
         owner[cy * w + cx] = i;
     }
-    // Neighbours P2 … P9 clockwise from north, as Zhang & Suen number them.
+    // Neighbours clockwise from north.
     let ring = |on: &[bool], c: usize| -> [bool; 8] {
         [c - w, c - w + 1, c + 1, c + w + 1, c + w, c + w - 1, c - 1, c - w - 1].map(|k| on[k])
     };
@@ -229,14 +231,23 @@ fn skeleton_of(particles: &ParticleSet, failed: &[u32]) -> Skeleton {
             let remove: Vec<usize> = (0..w * h)
                 .filter(|&c| on[c])
                 .filter(|&c| {
+                    // Guo & Hall's x1 … x8 anticlockwise from east.
                     let p = ring(&on, c);
-                    let b = p.iter().filter(|&&v| v).count();
-                    let a = (0..8).filter(|&k| !p[k] && p[(k + 1) % 8]).count();
-                    let (p2, p4, p6, p8) = (p[0], p[2], p[4], p[6]);
-                    // P2·P4·P6 = P4·P6·P8 = 0 in the first sub-pass (south-east edges),
-                    // P2·P4·P8 = P2·P6·P8 = 0 in the second (north-west).
-                    let side = if pass == 0 { !(p4 && p6 && (p2 || p8)) } else { !(p2 && p8 && (p4 || p6)) };
-                    (2..=6).contains(&b) && a == 1 && side
+                    let x = [p[2], p[1], p[0], p[7], p[6], p[5], p[4], p[3]];
+                    let at = |k: usize| x[(k - 1) % 8];
+                    // C(P): the 8-connected runs of set neighbours; N(P): the smaller of the two
+                    // counts of set pairs, which keeps a line's end and a staircase's.
+                    let runs = (1..=4).filter(|&i| !at(2 * i - 1) && (at(2 * i) || at(2 * i + 1))).count();
+                    let n1 = (1..=4).filter(|&k| at(2 * k - 1) || at(2 * k)).count();
+                    let n2 = (1..=4).filter(|&k| at(2 * k) || at(2 * k + 1)).count();
+                    // (x2 ∨ x3 ∨ ¬x8) ∧ x1 = 0 in the first sub-pass, (x6 ∨ x7 ∨ ¬x4) ∧ x5 = 0
+                    // in the second.
+                    let side = if pass == 0 {
+                        !((at(2) || at(3) || !at(8)) && at(1))
+                    } else {
+                        !((at(6) || at(7) || !at(4)) && at(5))
+                    };
+                    runs == 1 && (2..=3).contains(&n1.min(n2)) && side
                 })
                 .collect();
             changed |= !remove.is_empty();
@@ -249,7 +260,7 @@ fn skeleton_of(particles: &ParticleSet, failed: &[u32]) -> Skeleton {
         }
     }
     let diagonal = std::f64::consts::SQRT_2 * dx;
-    // Offsets of P2 … P9 in cells, to name the linked neighbour.
+    // Offsets of the ring's neighbours in cells, to name the linked neighbour.
     let step = [-(w as isize), -(w as isize) + 1, 1, w as isize + 1, w as isize, w as isize - 1, -1, -(w as isize) - 1];
     let mut skeleton = Skeleton::default();
     for c in (0..w * h).filter(|&c| on[c]) {
@@ -356,8 +367,9 @@ mod tests {
     }
 
     /// A crack three particles thick is counted three times by the spanning tree and once by
-    /// its skeleton, which ends about half the thickness short of each end (a medial axis);
-    /// so is a diagonal band.
+    /// its skeleton, which ends about half the thickness short of each end (a medial axis) or,
+    /// on a diagonal band, with a step of one spacing at each end (Guo & Hall's thinning keeps
+    /// a staircase's end).
     #[test]
     fn the_skeleton_counts_a_thick_crack_once() {
         let dx = 1e-3;
@@ -387,7 +399,7 @@ mod tests {
             );
             assert!(mst > 2.0 * length, "{name}: {mst}");
             assert!(
-                skeleton <= length + 1e-12 && skeleton >= length - 3.0 * 2f64.sqrt() * dx,
+                skeleton <= length + 2.0 * dx + 1e-12 && skeleton >= length - 3.0 * 2f64.sqrt() * dx,
                 "{name}: skeleton {skeleton}"
             );
         }
@@ -423,5 +435,33 @@ mod tests {
         assert!((a.total_length_m - line.skeleton_m - band.skeleton_m).abs() < 1e-12);
         assert!((a.total_spanning_tree_m - 12e-3 - 26e-3).abs() < 1e-12);
         assert!((a.longest_m - 12e-3).abs() < 1e-12);
+    }
+
+    /// A crack that runs diagonally through side neighbours (a staircase two particles thick
+    /// along the diagonal) is a crack as long as its diagonal: the thinning takes it down to
+    /// the diagonal and keeps its ends (Zhang & Suen's thinning ate it from its ends to 1 mm).
+    #[test]
+    fn a_staircase_crack_is_as_long_as_its_diagonal() {
+        let dx = 1e-3;
+        let (p, adjacency, phases) = mortar_disk(dx);
+        let grid = |i: usize| ((p.x[i] / dx).round() as i64, (p.y[i] / dx).round() as i64);
+        for (name, inside) in [
+            (
+                "rising",
+                Box::new(|x: i64, y: i64| (-10..=9).contains(&y) && (x == y || x == y + 1))
+                    as Box<dyn Fn(i64, i64) -> bool>,
+            ),
+            ("falling", Box::new(|x: i64, y: i64| (-10..=9).contains(&y) && (x == -y || x == -y + 1))),
+        ] {
+            let failed: Vec<bool> = (0..p.n_real).map(|i| inside(grid(i).0, grid(i).1)).collect();
+            let a = analyse(&p, &adjacency, &phases, &failed, 2.0 * dx, 10e-3);
+            assert_eq!(a.cracks.len(), 1, "{name}");
+            // Twenty steps: nineteen diagonals and the step at one end.
+            let diagonal = 19.0 * 2f64.sqrt() * dx;
+            let skeleton = a.cracks[0].skeleton_m;
+            println!("{name}: skeleton {:.2} mm, diagonal {:.2} mm", skeleton * 1e3, diagonal * 1e3);
+            assert!(skeleton >= diagonal - 1e-12 && skeleton <= diagonal + dx + 1e-12, "{name}: {skeleton}");
+            assert!(a.cracks[0].dominant);
+        }
     }
 }
