@@ -2,7 +2,7 @@
 """Where a D1 run's crack skeleton lies: at the ITZ, in the mortar near the drying surface, or in
 the mortar inside (docs/model.md §7.12).
 
-    python3 scripts/skeleton_split.py EXPORT.csv DX_MM [EXPORT.csv DX_MM ...]
+    python3 scripts/skeleton_split.py [--min-opening-um=W] EXPORT.csv DX_MM [EXPORT.csv DX_MM ...]
 
 Each EXPORT.csv is a final step written by `workbench ... --export DIR` (lattice angle 0). The
 damaged particles (damage > 0) are thinned by scikit-image's `thin`, Guo & Hall's (1989)
@@ -12,7 +12,10 @@ before (re-implemented here); and by scikit-image's `skeletonize`. Each skeleton
 each side link, half of each diagonal link no side pair carries) and the phase of its particle.
 Where a run is finer than BLOCK_MM (0.5 mm), its damaged set is also binned on square blocks of
 that size (a block damaged where any, or half, of its particles are) and thinned there by
-Guo & Hall: the skeleton drawn with a ruler in mm instead of the lattice's.
+Guo & Hall: the skeleton drawn with a ruler in mm instead of the lattice's. With
+--min-opening-um=W a crack is made of the particles open by W or more (the export's
+crack_opening_um), as `cracks.min_opening_um` has it; the last columns are then the summary's
+crack_length_mm, crack_count and dominant_cracks under that key.
 """
 import sys
 
@@ -30,6 +33,7 @@ SURFACE_BAND_MM = 2.0  # as crack_measures::SURFACE_BAND_M
 BLOCK_MM = 0.5  # the seed's spacing
 ADJACENCY_MM = 0.75  # cracks.adjacency_mm's default
 MIN_LENGTH_MM = 1.0  # cracks.min_length_mm's default
+DOMINANT_LENGTH_MM = 10.0  # cracks.dominant_length_mm's default
 
 
 def ring(padded):
@@ -68,19 +72,20 @@ def pixel_lengths(skeleton, pitch):
     return length
 
 
-def split(csv, dx):
+def split(csv, dx, min_opening_um=0.0):
     d = pd.read_csv(csv)
+    cracked = d.crack_opening_um.values >= min_opening_um if min_opening_um > 0 else d.damage.values > 0
     u = np.round(d.x_mm.values / dx).astype(int)
     v = np.round(d.y_mm.values / dx).astype(int)
     u -= u.min()
     v -= v.min()
     damaged = np.zeros((v.max() + 1, u.max() + 1), bool)
-    damaged[v[d.damage.values > 0], u[d.damage.values > 0]] = True
+    damaged[v[cracked], u[cracked]] = True
     owner = -np.ones(damaged.shape, int)
     owner[v, u] = np.arange(len(d))
     radius = np.hypot(d.x_mm.values, d.y_mm.values).max() + 0.5 * dx
     # The cracks: damaged particles joined within the adjacency (never below 1.5 dx).
-    hit = np.flatnonzero(d.damage.values > 0)
+    hit = np.flatnonzero(cracked)
     pairs = cKDTree(np.c_[d.x_mm.values[hit], d.y_mm.values[hit]]).query_pairs(
         max(ADJACENCY_MM, 1.5 * dx) * (1 + 1e-9), output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(hit), len(hit)))
@@ -92,7 +97,7 @@ def split(csv, dx):
         bu, bv = u // block, v // block
         hits = np.zeros((bv.max() + 1, bu.max() + 1))
         count = np.zeros_like(hits)
-        np.add.at(hits, (bv, bu), d.damage.values > 0)
+        np.add.at(hits, (bv, bu), cracked)
         np.add.at(count, (bv, bu), 1)
         for rule, image in (("any", hits > 0), ("half", hits >= 0.5 * np.maximum(count, 1))):
             total = pixel_lengths(thin(image), block * dx).sum()
@@ -111,6 +116,8 @@ def split(csv, dx):
         rows[name] = {
             "total": ll.sum(),
             "counted": per_crack[per_crack >= MIN_LENGTH_MM * (1 - 1e-9)].sum(),
+            "count": float((per_crack >= MIN_LENGTH_MM * (1 - 1e-9)).sum()),
+            "dominant": float((per_crack >= DOMINANT_LENGTH_MM * (1 - 1e-9)).sum()),
             "itz": ll[phase == 1].sum(),
             "mortar_surface": ll[(phase == 0) & near_surface].sum(),
             "mortar_inside": ll[(phase == 0) & ~near_surface].sum(),
@@ -120,13 +127,17 @@ def split(csv, dx):
 
 
 def main(args):
+    min_opening_um = 0.0
+    if args and args[0].startswith("--min-opening-um="):
+        min_opening_um = float(args[0].split("=", 1)[1])
+        args = args[1:]
     if len(args) < 2 or len(args) % 2:
         sys.exit(__doc__)
     print("run, thinning, total, ITZ, mortar within 2 mm of the surface, mortar inside, other, "
-          "in cracks of at least 1 mm (the summary's crack_length_mm) (mm)")
+          "in cracks of at least 1 mm (the summary's crack_length_mm) (mm), crack_count, dominant_cracks")
     for csv, dx in zip(args[::2], args[1::2]):
-        for name, r in split(csv, float(dx)).items():
-            parts = [r.get(k) for k in ("itz", "mortar_surface", "mortar_inside", "other", "counted")]
+        for name, r in split(csv, float(dx), min_opening_um).items():
+            parts = [r.get(k) for k in ("itz", "mortar_surface", "mortar_inside", "other", "counted", "count", "dominant")]
             print(f"{csv}, {name}, {r['total']:.1f}, " + ", ".join("" if x is None else f"{x:.1f}" for x in parts))
 
 
