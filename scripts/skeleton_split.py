@@ -8,8 +8,9 @@ Each EXPORT.csv is a final step written by `workbench ... --export DIR` (lattice
 damaged particles (damage > 0) are thinned by scikit-image's `thin`, Guo & Hall's (1989)
 thinning A1 that src/solver/cracks.rs implements (its total is the summary's crack_length_mm
 with the cracks under 1 mm added); by the Zhang & Suen (1984) thinning src/solver/cracks.rs used
-before (re-implemented here); and by scikit-image's `skeletonize`. Each skeleton pixel carries the length src/solver/cracks.rs gives it (half of
-each side link, half of each diagonal link no side pair carries) and the phase of its particle.
+before (re-implemented here); and by scikit-image's `skeletonize`. Each skeleton pixel carries
+the length src/solver/cracks.rs gives it (half of each side link, half of each diagonal link no
+side pair carries) and the phase of its particle (0 mortar, 1 ITZ).
 Where a run is finer than BLOCK_MM (0.5 mm), its damaged set is also binned on square blocks of
 that size (a block damaged where any, or half, of its particles are) and thinned there by
 Guo & Hall: the skeleton drawn with a ruler in mm instead of the lattice's. With
@@ -28,7 +29,6 @@ from skimage.morphology import skeletonize, thin
 
 # Ring neighbours P2 ... P9 clockwise from north, as Zhang & Suen number them (row, column).
 RING = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
-PHASES = {0: "mortar", 1: "itz", 2: "aggregate"}
 SURFACE_BAND_MM = 2.0  # as crack_measures::SURFACE_BAND_M
 BLOCK_MM = 0.5  # the seed's spacing
 ADJACENCY_MM = 0.75  # cracks.adjacency_mm's default
@@ -134,11 +134,13 @@ def main(args):
     if len(args) < 2 or len(args) % 2:
         sys.exit(__doc__)
     print("run, thinning, total, ITZ, mortar within 2 mm of the surface, mortar inside, other, "
-          "in cracks of at least 1 mm (the summary's crack_length_mm) (mm), crack_count, dominant_cracks")
+          "in cracks of at least 1 mm (the summary's crack_length_mm) (mm), "
+          "crack_count, dominant_cracks")
     for csv, dx in zip(args[::2], args[1::2]):
         for name, r in split(csv, float(dx), min_opening_um).items():
-            parts = [r.get(k) for k in ("itz", "mortar_surface", "mortar_inside", "other", "counted", "count", "dominant")]
-            print(f"{csv}, {name}, {r['total']:.1f}, " + ", ".join("" if x is None else f"{x:.1f}" for x in parts))
+            keys = ("itz", "mortar_surface", "mortar_inside", "other", "counted", "count", "dominant")
+            parts = ", ".join("" if r.get(k) is None else f"{r[k]:.1f}" for k in keys)
+            print(f"{csv}, {name}, {r['total']:.1f}, {parts}")
 
 
 if __name__ == "__main__":
