@@ -56,6 +56,7 @@ pub enum Band {
 pub struct CellBand {
     /// Least distance between two cells' centres (m).
     pub spacing_m: f64,
+    /// How each cell sets its band's width at its first crack.
     pub width: CellWidth,
 }
 
