@@ -149,19 +149,26 @@ pub struct BarPanel {
     pub title: String,
     pub x_labels: Vec<String>,
     pub bars: Vec<Bar>,
+    /// The least value the quantity can take (0 for a count, a length or an energy): the axis
+    /// stops there, and an interval reaching below it is cut at the axis, drawn without its cap.
+    pub floor: Option<f64>,
 }
+
+/// A bar panel's plotting box (pixels): width, height, left and top margins.
+const PW: usize = 230;
+const PH: usize = 150;
+const ML: usize = 64;
+const MT: usize = 30;
+/// The series' colours, in turn.
+const BAR_COLOURS: [[u8; 3]; 4] = [[31, 119, 180], [214, 39, 40], [44, 160, 44], [148, 103, 189]];
 
 /// Panels of means with their intervals, `columns` to a row, each on its own y range (its
 /// smallest and largest value written at the axis); a legend of the series below, ending in
 /// `caption` (what the bars are).
 pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], caption: &str) -> (usize, usize, Vec<u8>) {
-    const PW: usize = 230;
-    const PH: usize = 150;
-    const ML: usize = 64;
-    const MT: usize = 30;
     const MB: usize = 34;
     const GAP: usize = 16;
-    let colours: [[u8; 3]; 4] = [[31, 119, 180], [214, 39, 40], [44, 160, 44], [148, 103, 189]];
+    let colours = BAR_COLOURS;
     let (black, grey) = ([20, 20, 20], [215, 215, 215]);
     let columns = columns.max(1);
     let rows = panels.len().div_ceil(columns);
@@ -193,8 +200,11 @@ pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], capt
             (y0, y1) = (y0 - 0.5 * y0.abs().max(1e-12), y1 + 0.5 * y1.abs().max(1e-12));
         }
         let pad = 0.08 * (y1 - y0);
-        let (y0, y1) = (y0 - pad, y1 + pad);
-        let to_y = |v: f64| (top as f64 + (1.0 - (v - y0) / (y1 - y0)) * PH as f64).round() as i64;
+        let (mut y0, y1) = (y0 - pad, y1 + pad);
+        if let Some(floor) = panel.floor.filter(|f| *f < y1) {
+            y0 = y0.max(floor);
+        }
+        let to_y = |v: f64| (top as f64 + (1.0 - (v.clamp(y0, y1) - y0) / (y1 - y0)) * PH as f64).round() as i64;
         for frac in [0.25, 0.5, 0.75] {
             c.rect(left as i64 + 1, (top as f64 + frac * PH as f64) as i64, PW as i64 - 1, 1, grey);
         }
@@ -207,7 +217,9 @@ pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], capt
             let (ylo, yhi, ym) = (to_y(b.lo), to_y(b.hi), to_y(b.mean));
             c.rect(x, yhi.min(ylo), 1, (ylo - yhi).abs() + 1, col);
             c.rect(x - 3, yhi, 7, 1, col);
-            c.rect(x - 3, ylo, 7, 1, col);
+            if b.lo >= y0 {
+                c.rect(x - 3, ylo, 7, 1, col);
+            }
             c.rect(x - 3, ym - 3, 7, 7, col);
         }
     }
@@ -233,5 +245,37 @@ fn short_number(v: f64) -> String {
         format!("{v:.2}")
     } else {
         format!("{v:.4}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pixels of image row `y` in the first series' colour.
+    fn bar_pixels(w: usize, px: &[u8], y: usize) -> usize {
+        px[3 * w * y..3 * w * (y + 1)].chunks(3).filter(|p| *p == BAR_COLOURS[0]).count()
+    }
+
+    /// With a floor the axis stops at it and an interval reaching below is cut at the axis: the
+    /// bar's stem reaches the panel's bottom line, with no cap there; without one the
+    /// axis goes below the interval and the bar ends in its cap above the bottom.
+    #[test]
+    fn an_interval_below_the_floor_is_cut_at_the_axis() {
+        let panel = |floor| BarPanel {
+            title: "cracks".into(),
+            x_labels: vec!["C1".into()],
+            bars: vec![Bar { series: 0, x: 0, mean: 1.0, lo: -1.0, hi: 3.0 }],
+            floor,
+        };
+        // The lowest image row the bar reaches, and its pixels there.
+        let lowest = |floor| {
+            let (w, _, px) = error_bar_grid(1, &[panel(floor)], &["defaults"], "");
+            let y = (MT..=MT + PH).rev().find(|&y| bar_pixels(w, &px, y) > 0).expect("the bar is drawn");
+            (y, bar_pixels(w, &px, y))
+        };
+        assert_eq!(lowest(Some(0.0)), (MT + PH, 1), "the stem alone, cut at the axis");
+        let (y, pixels) = lowest(None);
+        assert!(y < MT + PH && pixels == 7, "without a floor a capped end above the bottom: row {y}, {pixels} px");
     }
 }

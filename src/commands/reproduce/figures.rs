@@ -67,7 +67,7 @@ fn runs_label(plan: &Plan, physics: Physics) -> String {
 /// The trends legend's closing words: what a bar is, and the `--set` values (the legend names
 /// the physics, one colour each).
 fn trends_caption(plan: &Plan) -> String {
-    with_settings(plan, "mean and 95 % interval over the seeds")
+    with_settings(plan, "mean and 95 % interval over the seeds (cut at zero, no cap there)")
 }
 
 /// Writes `figures/humidity_<family>.png`, `figures/cracks.png` and `figures/trends.png`
@@ -167,6 +167,9 @@ pub fn write_all(plan: &Plan, study: &Study, out_dir: &Path) -> Result<()> {
                 title: ascii(&format!("{}: {}", family.letter(), metric.label())),
                 x_labels: schemes.iter().map(|s| s.to_string()).collect(),
                 bars,
+                // Every trend metric is a share, a count, a length, an energy or a humidity:
+                // none is below zero, though a Student interval over few seeds may reach there.
+                floor: Some(0.0),
             });
         }
     }
