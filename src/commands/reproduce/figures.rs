@@ -201,8 +201,11 @@ mod tests {
         assert_eq!(runs_label(&plan, Physics::Defaults), "defaults");
         plan.sets = vec!["cracks.band_cell_mm=2".into()];
         assert_eq!(runs_label(&plan, Physics::Defaults), "defaults; cracks.band_cell_mm=2");
-        assert_eq!(trends_caption(&plan), "mean and 95 % interval over the seeds; cracks.band_cell_mm=2");
+        assert_eq!(
+            trends_caption(&plan),
+            "mean and 95 % interval over the seeds (cut at zero, no cap there); cracks.band_cell_mm=2"
+        );
         plan.sets.clear();
-        assert_eq!(trends_caption(&plan), "mean and 95 % interval over the seeds");
+        assert_eq!(trends_caption(&plan), "mean and 95 % interval over the seeds (cut at zero, no cap there)");
     }
 }
