@@ -168,7 +168,6 @@ const BAR_COLOURS: [[u8; 3]; 4] = [[31, 119, 180], [214, 39, 40], [44, 160, 44],
 pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], caption: &str) -> (usize, usize, Vec<u8>) {
     const MB: usize = 34;
     const GAP: usize = 16;
-    let colours = BAR_COLOURS;
     let (black, grey) = ([20, 20, 20], [215, 215, 215]);
     let columns = columns.max(1);
     let rows = panels.len().div_ceil(columns);
@@ -212,7 +211,7 @@ pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], capt
             c.text(left as i64 - 62, y, 1, &short_number(v), black);
         }
         for b in &panel.bars {
-            let col = colours[b.series % colours.len()];
+            let col = BAR_COLOURS[b.series % BAR_COLOURS.len()];
             let x = slot_x(b.x, b.series);
             let (ylo, yhi, ym) = (to_y(b.lo), to_y(b.hi), to_y(b.mean));
             c.rect(x, yhi.min(ylo), 1, (ylo - yhi).abs() + 1, col);
@@ -226,7 +225,7 @@ pub fn error_bar_grid(columns: usize, panels: &[BarPanel], series: &[&str], capt
     let mut x = ML as i64;
     let y = (rows * ch + 12) as i64;
     for (k, name) in series.iter().enumerate() {
-        c.rect(x, y, 10, 10, colours[k % colours.len()]);
+        c.rect(x, y, 10, 10, BAR_COLOURS[k % BAR_COLOURS.len()]);
         c.text(x + 14, y + 1, 1, name, black);
         x += 14 + 8 * name.len() as i64 + 24;
     }
