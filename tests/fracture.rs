@@ -511,37 +511,65 @@ fn a_scattered_strength_chooses_where_the_ring_first_cracks_at_every_dx() {
 }
 
 /// The ring of `presets/ring.toml` drying from its outer surface for 28 days, at dx = 1 and
-/// 0.5 mm: it cracks through its annulus at both (skeleton runs across the mid-annulus,
-/// docs/model.md §7.5), and dissipates the same energy within 10 % (measured +2.8 % with the
-/// preset's scattered strength, −7 % without). The number of through-cracks does not converge
-/// yet (measured 9 and 18, seeds 1–3 9–11 and 15–18; without the scatter 8 and 16, the
-/// lattice's eight-fold symmetry; the issue asks for the same at both), nor does the number of
-/// cracks at the drying surface (19 and 51): the damage does not localise (§7.5). Counted
-/// among the cracks open by 1 µm or more (`cracks.min_opening_um`, §7.8, which leaves the
-/// energy alone) the through-cracks are within one of each other (measured 5 and 6; seeds 2
-/// and 3: 6 and 6, 6 and 5).
+/// 0.5 mm, for the preset's flaws drawn with seeds 1, 2 and 3 (the same flaws at both spacings,
+/// docs/model.md §7.7): it cracks through its annulus at both (skeleton runs across the
+/// mid-annulus, §7.5), and each seed dissipates the same energy within 10 % (measured +2.8,
+/// −4.1, −4.2 %). Counted among the cracks open by 1 µm or more (`cracks.min_opening_um`, §7.8,
+/// which leaves the energy alone) the ring shows the same number of through-cracks at both
+/// spacings: 6 over the three seeds (measured 5, 6, 6 and 6, 6, 5, means 5.67 and 5.67). A seed's
+/// count is not the same at both (seeds 1 and 3 one apart): which of two neighbouring bands opens
+/// past the micrometre moves with the order of the failure events, so each seed is held within
+/// one. (The default count, every damaged band, does not converge: 9, 11, 11 and 18, 15, 16.)
 #[test]
-fn the_ring_dissipates_the_same_energy_at_1_and_0_5_mm() {
-    let run = |dx_mm: f64| {
+fn the_ring_shows_the_same_through_cracks_and_energy_at_1_and_0_5_mm() {
+    const SEEDS: [u64; 3] = [1, 2, 3];
+    let run = |dx_mm: f64, seed: u64| {
         let set = format!("geometry.dx_mm={dx_mm}");
-        let mut sim = Simulation::new(common::config("ring", &[&set, "cracks.min_opening_um=1"])).unwrap();
+        let seed_set = format!("seed={seed}");
+        let mut sim = Simulation::new(common::config("ring", &[&set, &seed_set, "cracks.min_opening_um=1"])).unwrap();
         while sim.step().unwrap().is_some() {}
         assert!(sim.warnings().is_empty(), "{:?}", sim.warnings());
         let shape = sim.crack_shape().unwrap();
         let energy = sim.dissipated_energy_j_per_m().expect("the crack band counts its energy");
         let through = shape.crossing_cracks.expect("a ring counts its through-cracks");
         println!(
-            "ring at dx {dx_mm} mm: dissipated {energy:.4} J/m, {through} through-cracks open by 1 µm, {} at the surface",
+            "ring at dx {dx_mm} mm, seed {seed}: dissipated {energy:.4} J/m, {through} through-cracks open by 1 µm, {} at \
+             the surface",
             shape.surface_cracks
         );
         (energy, through)
     };
-    let ((coarse, coarse_through), (fine, fine_through)) = (run(1.0), run(0.5));
-    assert!(coarse_through > 0 && fine_through > 0, "through-cracks: {coarse_through} and {fine_through}");
-    assert!((fine / coarse - 1.0).abs() < 0.10, "dissipated {coarse:.4} and {fine:.4} J/m at dx = 1 and 0.5 mm");
-    assert!(
-        coarse_through.abs_diff(fine_through) <= 1,
-        "open through-cracks {coarse_through} and {fine_through} at dx = 1 and 0.5 mm"
+    let (mut coarse_sum, mut fine_sum) = (0, 0);
+    for seed in SEEDS {
+        let ((coarse, coarse_through), (fine, fine_through)) = (run(1.0, seed), run(0.5, seed));
+        assert!(
+            coarse_through > 0 && fine_through > 0,
+            "seed {seed}: through-cracks {coarse_through} and {fine_through}"
+        );
+        assert!(
+            (fine / coarse - 1.0).abs() < 0.10,
+            "seed {seed}: dissipated {coarse:.4} and {fine:.4} J/m at dx = 1 and 0.5 mm"
+        );
+        assert!(
+            coarse_through.abs_diff(fine_through) <= 1,
+            "seed {seed}: open through-cracks {coarse_through} and {fine_through} at dx = 1 and 0.5 mm"
+        );
+        coarse_sum += coarse_through;
+        fine_sum += fine_through;
+    }
+    // The number the ring shows: the mean over the seeds, to the nearest crack.
+    let shows = |sum: usize| (sum as f64 / SEEDS.len() as f64).round();
+    println!(
+        "open through-cracks over seeds {SEEDS:?}: {:.2} at 1 mm, {:.2} at 0.5 mm",
+        coarse_sum as f64 / SEEDS.len() as f64,
+        fine_sum as f64 / SEEDS.len() as f64
+    );
+    assert_eq!(
+        shows(coarse_sum),
+        shows(fine_sum),
+        "the ring shows {} through-cracks at 1 mm and {} at 0.5 mm (sums {coarse_sum}, {fine_sum})",
+        shows(coarse_sum),
+        shows(fine_sum)
     );
 }
 
