@@ -517,9 +517,10 @@ fn a_scattered_strength_chooses_where_the_ring_first_cracks_at_every_dx() {
 /// −4.1, −4.2 %). Counted among the cracks open by 1 µm or more (`cracks.min_opening_um`, §7.8,
 /// which leaves the energy alone) the ring shows the same number of through-cracks at both
 /// spacings: 6 over the three seeds (measured 5, 6, 6 and 6, 6, 5, means 5.67 and 5.67). A seed's
-/// count is not the same at both (seeds 1 and 3 one apart): which of two neighbouring bands opens
-/// past the micrometre moves with the order of the failure events, so each seed is held within
-/// one. (The default count, every damaged band, does not converge: 9, 11, 11 and 18, 15, 16.)
+/// count is not the same at both (seeds 1 and 3 one apart; seed 1's 5 and 6 hold under slight
+/// perturbations of its flaws and lattice, §7.8, so the spacing moves it), and each seed is held
+/// within one. (The default count, every damaged band, does not converge: 9, 11, 11 and 18, 15,
+/// 16.)
 #[test]
 fn the_ring_shows_the_same_through_cracks_and_energy_at_1_and_0_5_mm() {
     const SEEDS: [u64; 3] = [1, 2, 3];
@@ -558,18 +559,12 @@ fn the_ring_shows_the_same_through_cracks_and_energy_at_1_and_0_5_mm() {
         fine_sum += fine_through;
     }
     // The number the ring shows: the mean over the seeds, to the nearest crack.
-    let shows = |sum: usize| (sum as f64 / SEEDS.len() as f64).round();
-    println!(
-        "open through-cracks over seeds {SEEDS:?}: {:.2} at 1 mm, {:.2} at 0.5 mm",
-        coarse_sum as f64 / SEEDS.len() as f64,
-        fine_sum as f64 / SEEDS.len() as f64
-    );
+    let (coarse_mean, fine_mean) = (coarse_sum as f64 / SEEDS.len() as f64, fine_sum as f64 / SEEDS.len() as f64);
+    println!("open through-cracks over seeds {SEEDS:?}: {coarse_mean:.2} at 1 mm, {fine_mean:.2} at 0.5 mm");
     assert_eq!(
-        shows(coarse_sum),
-        shows(fine_sum),
-        "the ring shows {} through-cracks at 1 mm and {} at 0.5 mm (sums {coarse_sum}, {fine_sum})",
-        shows(coarse_sum),
-        shows(fine_sum)
+        coarse_mean.round(),
+        fine_mean.round(),
+        "the ring shows {coarse_mean:.2} through-cracks at 1 mm and {fine_mean:.2} at 0.5 mm"
     );
 }
 
